@@ -1,0 +1,183 @@
+/* ramp.c -- DDA trapezoid generator (see ramp.h for the invariant it keeps). */
+#include "ramp.h"
+
+#define Q32 4294967296.0
+#define Q48 281474976710656.0
+/* Slowest speed of a final approach: 1/1024 step per tick keeps the last fraction of
+ * a step from taking forever when the deceleration is tiny. */
+#define V_FLOOR ((uint64_t)1 << 38)
+/* Positions stay within +-2^30 steps so that Q32 arithmetic never overflows. */
+#define TRAVEL_Q32 ((int64_t)1 << 62)
+
+/* steps/s -> Q48 steps per tick */
+static uint64_t speed_q48(uint32_t v, uint32_t hz)
+{
+    uint64_t num = (uint64_t)v << 32;
+    return ((num / hz) << 16) + (((num % hz) << 16) / hz);
+}
+
+/* steps/s^2 -> Q48 steps per tick^2 */
+static uint64_t accel_q48(uint32_t a, uint32_t hz)
+{
+    uint64_t q40 = ((uint64_t)a << 40) / ((uint64_t)hz * hz);
+    uint64_t q = q40 << 8;
+    return q ? q : 1;
+}
+
+static int32_t round_q32(int64_t p) { return (int32_t)((p + ((int64_t)1 << 31)) >> 32); }
+
+void ramp_init(ramp_t *r, uint32_t tick_hz, int32_t pos)
+{
+    *r = (ramp_t){0};
+    r->tick_hz = tick_hz ? tick_hz : 1;
+    r->pos = pos;
+    r->p = (int64_t)pos << 32;
+    r->dir = 1;
+    r->mode = RAMP_IDLE;
+}
+
+void ramp_move_to(ramp_t *r, int32_t target, uint32_t v, uint32_t acc, uint32_t dec)
+{
+    if (target > RAMP_TRAVEL_MAX)
+        target = RAMP_TRAVEL_MAX;
+    if (target < -RAMP_TRAVEL_MAX)
+        target = -RAMP_TRAVEL_MAX;
+    r->target = (int64_t)target << 32;
+    r->v_cmd = speed_q48(v, r->tick_hz);
+    r->acc = accel_q48(acc, r->tick_hz);
+    r->dec = accel_q48(dec, r->tick_hz);
+    r->mode = RAMP_POSITION;
+}
+
+void ramp_run_at(ramp_t *r, int32_t v, uint32_t acc, uint32_t dec)
+{
+    r->want_dir = v < 0 ? -1 : 1;
+    r->v_cmd = speed_q48((uint32_t)(v < 0 ? -(int64_t)v : v), r->tick_hz);
+    r->acc = accel_q48(acc, r->tick_hz);
+    r->dec = accel_q48(dec, r->tick_hz);
+    r->mode = RAMP_VELOCITY;
+}
+
+void ramp_stop(ramp_t *r, uint32_t dec)
+{
+    if (r->mode == RAMP_IDLE)
+        return;
+    r->dec = accel_q48(dec, r->tick_hz);
+    r->mode = RAMP_STOP;
+}
+
+void ramp_halt(ramp_t *r)
+{
+    r->v = 0;
+    r->mode = RAMP_IDLE;
+}
+
+void ramp_set_position(ramp_t *r, int32_t pos)
+{
+    int64_t frac = r->p - ((int64_t)r->pos << 32); /* keep the sub-step remainder */
+    r->pos = pos;
+    r->p = ((int64_t)pos << 32) + frac;
+}
+
+bool ramp_idle(const ramp_t *r) { return r->mode == RAMP_IDLE && r->v == 0; }
+
+int32_t ramp_velocity(const ramp_t *r)
+{
+    double v = (double)r->v / Q48 * r->tick_hz;
+    return (int32_t)(r->dir * (v + 0.5));
+}
+
+int32_t ramp_braking_distance(const ramp_t *r, uint32_t dec)
+{
+    double vs = (double)r->v / Q48;                        /* steps per tick */
+    double ds = (double)accel_q48(dec, r->tick_hz) / Q48;  /* steps per tick^2 */
+    return (int32_t)(vs * vs / (2.0 * ds) + vs + 1.0);
+}
+
+static uint64_t slower(uint64_t v, uint64_t by) { return v > by ? v - by : 0; }
+
+/* Speed for the next tick of a position move. */
+static void position_speed(ramp_t *r)
+{
+    if (r->v == 0) {
+        if (r->target == r->p) {
+            r->mode = RAMP_IDLE;
+            return;
+        }
+        r->dir = r->target > r->p ? 1 : -1;
+    }
+    int64_t d = (r->target - r->p) * r->dir; /* Q32 distance ahead; <= 0: target behind */
+    if (d <= 0) {
+        r->v = slower(r->v, r->dec); /* stop, then turn round */
+        return;
+    }
+    double vs = (double)r->v / Q48, ds = (double)r->dec / Q48, dist = (double)d / Q32;
+    uint64_t floor = r->v_cmd < V_FLOOR ? r->v_cmd : V_FLOOR;
+    if (dist - vs <= vs * vs / (2.0 * ds)) {
+        uint64_t v = slower(r->v, r->dec);
+        r->v = v > floor ? v : floor;
+    } else if (r->v < r->v_cmd) {
+        r->v += r->acc;
+        if (r->v > r->v_cmd)
+            r->v = r->v_cmd;
+    } else if (r->v > r->v_cmd) {
+        uint64_t v = slower(r->v, r->dec);
+        r->v = v > r->v_cmd ? v : r->v_cmd;
+    }
+    if (r->v == 0)
+        r->v = floor ? floor : 1;
+}
+
+static void velocity_speed(ramp_t *r)
+{
+    if (r->v == 0)
+        r->dir = r->want_dir;
+    bool at_end = (r->dir > 0 && r->p >= TRAVEL_Q32) || (r->dir < 0 && r->p <= -TRAVEL_Q32);
+    if (at_end || r->dir != r->want_dir) {
+        r->v = slower(r->v, r->dec);
+    } else if (r->v < r->v_cmd) {
+        r->v += r->acc;
+        if (r->v > r->v_cmd)
+            r->v = r->v_cmd;
+    } else if (r->v > r->v_cmd) {
+        uint64_t v = slower(r->v, r->dec);
+        r->v = v > r->v_cmd ? v : r->v_cmd;
+    }
+}
+
+int ramp_tick(ramp_t *r)
+{
+    switch (r->mode) {
+    case RAMP_IDLE: return 0;
+    case RAMP_POSITION: position_speed(r); break;
+    case RAMP_VELOCITY: velocity_speed(r); break;
+    case RAMP_STOP:
+        r->v = slower(r->v, r->dec);
+        if (r->v == 0) {
+            r->mode = RAMP_IDLE;
+            return 0;
+        }
+        break;
+    }
+    if (r->mode == RAMP_IDLE)
+        return 0;
+    int64_t step = (int64_t)(r->v >> 16); /* Q32 */
+    if (r->mode == RAMP_POSITION) {
+        int64_t d = (r->target - r->p) * r->dir;
+        if (d > 0 && step >= d) { /* arrival: land exactly on the target */
+            r->p = r->target;
+            r->v = 0;
+            r->mode = RAMP_IDLE;
+        } else {
+            r->p += r->dir * step;
+        }
+    } else {
+        r->p += r->dir * step;
+    }
+    int32_t want = round_q32(r->p);
+    if (want == r->pos)
+        return 0;
+    int s = want > r->pos ? 1 : -1;
+    r->pos += s;
+    return s;
+}

@@ -1,0 +1,172 @@
+"""The simulated rig: a virtual board running the firmware, its plant, and the host
+side of the CAN bus, all on one virtual clock.
+
+Time (DESIGN.md 6): the clock advances only while the rig has something to do
+(motion, conversions, frames on the bus) and a host frame takes effect at the
+virtual instant it is sent, so the same host commands with the same seed give the
+same raw data whatever the machine's speed.  Host periodic frames (the host
+heartbeat) are scheduled in virtual time.  In lockstep use the clock is advanced by
+whoever waits for a frame (SimBus.recv); advance() lets idle time pass explicitly.
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+import threading
+import time
+from typing import Callable
+
+from .plant import Plant, TestSignalPlant
+from .sil import BUSY_CONVERTING, Sil
+
+DEFAULT_NODE_ID = 0x10
+SLICE_US = 2000  # virtual time simulated between two looks at the host side
+
+
+class RigError(RuntimeError):
+    """The simulation itself failed (a plant raised, the library misbehaved)."""
+
+
+class PeriodicFrame:
+    """A host frame sent every period in virtual time (python-can's send_periodic)."""
+
+    def __init__(self, rig: "Rig", can_id: int, data: bytes, period_us: int, end_us: int | None):
+        self.rig, self.can_id, self.data = rig, can_id, bytes(data)
+        self.period_us, self.end_us = max(1, period_us), end_us
+        self.active = True
+
+
+class Rig:
+    def __init__(self, plant: Plant | None = None, node_id: int = DEFAULT_NODE_ID,
+                 clock_offset_us: int = 0, library=None):
+        self.sil = Sil(library)
+        self.plant = plant or TestSignalPlant()
+        self.node_id = node_id
+        self.cond = threading.Condition(threading.RLock())
+        self._listeners: list[Callable[[float, int, bytes], None]] = []
+        self._periodic: list[tuple[int, int, PeriodicFrame]] = []
+        self._seq = itertools.count()
+        self._error: BaseException | None = None
+        self.closed = False
+        self.frames_to_host = 0
+        self.plant.attach(self)
+        self.sil.set_adc(self._convert)
+        self.sil.power_on(node_id, clock_offset_us)
+
+    # -- plant callback (runs inside sil_run_until) ----------------------------------
+    def _convert(self, t_us, steps_ptr, gain_stage, shutter_open, det_ptr, ref_ptr):
+        try:
+            det, ref = self.plant.convert(t_us, (steps_ptr[0], steps_ptr[1], steps_ptr[2], steps_ptr[3]),
+                                          gain_stage, bool(shutter_open))
+            det_ptr[0] = det
+            ref_ptr[0] = ref
+        except BaseException as e:  # an exception must not vanish inside ctypes
+            if self._error is None:
+                self._error = e
+            det_ptr[0] = ref_ptr[0] = 0
+
+    def _check(self) -> None:
+        if self._error is not None:
+            e, self._error = self._error, None
+            raise RigError(f"the plant failed during a conversion: {e!r}") from e
+
+    # -- host side --------------------------------------------------------------------
+    @property
+    def now_us(self) -> int:
+        return self.sil.now()
+
+    def add_listener(self, fn: Callable[[float, int, bytes], None]) -> None:
+        """fn(timestamp_s, can_id, data) receives every frame the host side receives."""
+        with self.cond:
+            self._listeners.append(fn)
+
+    def remove_listener(self, fn) -> None:
+        with self.cond:
+            if fn in self._listeners:
+                self._listeners.remove(fn)
+
+    def send(self, can_id: int, data: bytes) -> None:
+        """A host frame, on the bus at the present virtual instant."""
+        with self.cond:
+            if not self.sil.host_send(can_id, data):
+                raise RigError("the host transmit queue of the simulated bus is full")
+            self.cond.notify_all()
+
+    def send_periodic(self, can_id: int, data: bytes, period_s: float, duration_s: float | None = None):
+        with self.cond:
+            now = self.now_us
+            end = None if duration_s is None else now + round(duration_s * 1e6)
+            task = PeriodicFrame(self, can_id, data, round(period_s * 1e6), end)
+            heapq.heappush(self._periodic, (now, next(self._seq), task))
+            self.cond.notify_all()
+            return task
+
+    def busy(self) -> bool:
+        return self.sil.busy() != 0
+
+    # -- advancing the clock ------------------------------------------------------------
+    def _fire_periodic(self) -> None:
+        now = self.now_us
+        while self._periodic and self._periodic[0][0] <= now:
+            t, _, task = heapq.heappop(self._periodic)
+            if not task.active or (task.end_us is not None and t > task.end_us):
+                continue
+            self.sil.host_send(task.can_id, task.data)
+            heapq.heappush(self._periodic, (t + task.period_us, next(self._seq), task))
+
+    def _deliver(self) -> int:
+        frames = self.sil.host_take()
+        for t_us, can_id, data in frames:
+            ts = t_us * 1e-6
+            for fn in self._listeners:
+                fn(ts, can_id, data)
+        self.frames_to_host += len(frames)
+        return len(frames)
+
+    def step(self, max_us: int = SLICE_US) -> int:
+        """Simulates up to max_us of virtual time: less if a periodic host frame is due,
+        and, unless the sample stream is flowing, only up to the first frame that
+        reaches the host, so that the host answers at the virtual instant it would."""
+        with self.cond:
+            self._fire_periodic()
+            t_end = self.now_us + max_us
+            if self._periodic:
+                t_end = min(t_end, max(self._periodic[0][0], self.now_us))
+            streaming = bool(self.sil.busy() & BUSY_CONVERTING)
+            self.sil.run_until(t_end, stop_at_host_rx=not streaming)
+            self._check()
+            self._fire_periodic()
+            return self._deliver()
+
+    def advance(self, seconds: float) -> None:
+        """Lets `seconds` of virtual time pass whether or not the rig is busy."""
+        with self.cond:
+            end = self.now_us + round(seconds * 1e6)
+            while self.now_us < end:
+                self.step(min(SLICE_US, end - self.now_us))
+
+    def run_while_busy(self, timeout_s: float | None = None) -> None:
+        """Simulates until the rig has nothing left to do (or timeout_s of virtual time)."""
+        with self.cond:
+            end = None if timeout_s is None else self.now_us + round(timeout_s * 1e6)
+            while self.busy() and (end is None or self.now_us < end):
+                self.step()
+
+    def wait_for_traffic(self, has_frame: Callable[[], bool], timeout_s: float | None) -> None:
+        """Lockstep pump for a receiver: simulates while the rig is busy and the receiver
+        has no frame; when idle, waits (wall clock) for the host to send something."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        with self.cond:
+            while not has_frame() and not self.closed:
+                if self.busy():
+                    self.step()
+                    continue
+                remaining = None if deadline is None else deadline - time.monotonic()
+                if remaining is not None and remaining <= 0:
+                    return
+                self.cond.wait(remaining if remaining is not None else 0.5)
+
+    def close(self) -> None:
+        with self.cond:
+            self.closed = True
+            self.cond.notify_all()
