@@ -29,6 +29,7 @@ static struct {
     uint8_t can_condition_seen;
     bool step_timer_on;
     bool initialised;
+    unsigned tx_overflow_base;
 } s;
 
 static void on_nmt_change(nmt_state_t from, nmt_state_t to)
@@ -63,6 +64,22 @@ static void on_read_time(uint16_t id)
 
 static const od_hook_t k_time_hook = {on_read_time, 0};
 
+/* 0x2150:05 = 1 zeroes the fault counters. */
+static uint32_t on_clear_counters(uint16_t id, int64_t v)
+{
+    (void)id;
+    (void)v;
+    g_od.fault_counters.heartbeat_losses = 0;
+    g_od.fault_counters.can_receive_overruns = 0;
+    g_od.fault_counters.can_transmit_queue_overflows = 0;
+    g_od.fault_counters.bus_off_events = 0;
+    s.rx_overruns = s.rx_overruns_reported = 0;
+    s.tx_overflow_base = can_tx_overflows();
+    return 0;
+}
+
+static const od_hook_t k_clear_hook = {0, on_clear_counters};
+
 /* Communication part of a reset: 0x1000..0x1FFF to defaults, services restarted. */
 static void init_comm(void)
 {
@@ -92,6 +109,7 @@ static void init_app(void)
     sweep_init(s.axes);
     io_init();
     od_set_hook(ODE_DEVICE_TIME, &k_time_hook);
+    od_set_hook(ODE_FAULT_COUNTERS_CLEAR, &k_clear_hook);
 }
 
 void app_init(uint8_t node_id)
@@ -182,20 +200,23 @@ void app_process(uint32_t dt_us)
     uint32_t now = hal_time_us();
     can_conditions();
     hb_process(dt_us, now);
+    if (emcy_active(EMCY_HEARTBEAT) && hb_consumer_alive())
+        emcy_clear(EMCY_HEARTBEAT); /* the host is back; the axes stay in FAULT until reset */
     sdo_process(dt_us);
-    bool busy = false;
     for (unsigned n = 0; n < OD_AXIS_COUNT; n++) {
         axis_poll(&s.axes[n]);
         od_set((uint16_t)(ODE_AXIS_INPUTS_AXIS_1_SWITCHES + n), s.axes[n].switches);
-        busy |= axis_busy(&s.axes[n]);
     }
     sweep_poll();
     acq_poll(dt_us);
     io_poll();
-    g_od.fault_counters.can_transmit_queue_overflows = (uint16_t)can_tx_overflows();
+    g_od.fault_counters.can_transmit_queue_overflows = (uint16_t)(can_tx_overflows() - s.tx_overflow_base);
     emcy_process(dt_us);
     pdo_process(dt_us);
     can_tx_pump();
+    bool busy = false;
+    for (unsigned n = 0; n < OD_AXIS_COUNT; n++)
+        busy |= axis_busy(&s.axes[n]);
     if (busy && !s.step_timer_on) {
         hal_step_timer_start(g_od.device_info.step_tick_frequency);
         s.step_timer_on = true;

@@ -63,8 +63,12 @@ void hb_process(uint32_t dt_us, uint32_t now_us)
     uint16_t period_ms = g_od.producer_heartbeat_time;
     if (period_ms && nmt_state() != NMT_INITIALISING) {
         s.producer_elapsed_us += dt_us;
-        if (s.producer_elapsed_us >= (uint32_t)period_ms * 1000u) {
-            s.producer_elapsed_us = 0;
+        uint32_t period_us = (uint32_t)period_ms * 1000u;
+        if (s.producer_elapsed_us >= period_us) {
+            /* keep the remainder so the period is exact on average; restart after a long gap */
+            s.producer_elapsed_us -= period_us;
+            if (s.producer_elapsed_us >= period_us)
+                s.producer_elapsed_us = 0;
             can_frame_t f = {.id = (uint16_t)(0x700u + s.node_id), .dlc = 1, .data = {(uint8_t)nmt_state()}};
             can_tx_send(&f);
         }

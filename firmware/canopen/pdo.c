@@ -130,10 +130,12 @@ static uint32_t on_count_write(uint16_t id, int64_t value)
     uint32_t a = compile(tx, n, (unsigned)value, &m);
     if (a)
         return a;
-    if (tx)
+    if (tx) {
+        m.since_sent_us = UINT32_MAX / 2;
         s.tx[n] = m;
-    else
+    } else {
         s.rx[n] = m;
+    }
     return 0;
 }
 
@@ -186,6 +188,8 @@ void pdo_init(uint8_t node_id)
         if (compile(false, n, (unsigned)map_value(false, n, 0), &s.rx[n]))
             s.rx[n].n = 0;
     }
+    for (unsigned n = 0; n < PDO_COUNT; n++)
+        s.tx[n].since_sent_us = UINT32_MAX / 2; /* the inhibit time counts from a transmission */
     rebuild_stream_list();
 }
 

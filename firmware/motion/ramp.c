@@ -24,6 +24,9 @@ static uint64_t accel_q48(uint32_t a, uint32_t hz)
     return q ? q : 1;
 }
 
+/* steps -> Q32 (a multiplication: shifting a negative value left is undefined in C) */
+static int64_t q32(int32_t steps) { return (int64_t)steps * ((int64_t)1 << 32); }
+
 static int32_t round_q32(int64_t p) { return (int32_t)((p + ((int64_t)1 << 31)) >> 32); }
 
 void ramp_init(ramp_t *r, uint32_t tick_hz, int32_t pos)
@@ -31,7 +34,7 @@ void ramp_init(ramp_t *r, uint32_t tick_hz, int32_t pos)
     *r = (ramp_t){0};
     r->tick_hz = tick_hz ? tick_hz : 1;
     r->pos = pos;
-    r->p = (int64_t)pos << 32;
+    r->p = q32(pos);
     r->dir = 1;
     r->mode = RAMP_IDLE;
 }
@@ -42,7 +45,7 @@ void ramp_move_to(ramp_t *r, int32_t target, uint32_t v, uint32_t acc, uint32_t 
         target = RAMP_TRAVEL_MAX;
     if (target < -RAMP_TRAVEL_MAX)
         target = -RAMP_TRAVEL_MAX;
-    r->target = (int64_t)target << 32;
+    r->target = q32(target);
     r->v_cmd = speed_q48(v, r->tick_hz);
     r->acc = accel_q48(acc, r->tick_hz);
     r->dec = accel_q48(dec, r->tick_hz);
@@ -74,9 +77,9 @@ void ramp_halt(ramp_t *r)
 
 void ramp_set_position(ramp_t *r, int32_t pos)
 {
-    int64_t frac = r->p - ((int64_t)r->pos << 32); /* keep the sub-step remainder */
+    int64_t frac = r->p - q32(r->pos); /* keep the sub-step remainder */
     r->pos = pos;
-    r->p = ((int64_t)pos << 32) + frac;
+    r->p = q32(pos) + frac;
 }
 
 bool ramp_idle(const ramp_t *r) { return r->mode == RAMP_IDLE && r->v == 0; }

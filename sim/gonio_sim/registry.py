@@ -14,6 +14,7 @@ def make_rig(**options) -> Rig:
     from .plant import TestSignalPlant
     sample = options.pop("sample", None)
     node_id = int(options.pop("node_id", 0x10))
+    clock = str(options.pop("clock", "free"))
     bitrate = int(options.pop("bitrate", 1_000_000))
     if bitrate != 1_000_000:
         raise ValueError(f"bitrate {bitrate}: the simulated bus runs at 1000000 bit/s only")
@@ -25,7 +26,7 @@ def make_rig(**options) -> Rig:
         if options:
             raise ValueError(f"unknown gonio_sim option(s) {sorted(options)} for the test-signal rig")
         plant = TestSignalPlant()
-    return Rig(plant=plant, node_id=node_id)
+    return Rig(plant=plant, node_id=node_id, clock=clock)
 
 
 def acquire(channel: str, **options) -> Rig:

@@ -7,6 +7,12 @@ virtual instant it is sent, so the same host commands with the same seed give th
 same raw data whatever the machine's speed.  Host periodic frames (the host
 heartbeat) are scheduled in virtual time.  In lockstep use the clock is advanced by
 whoever waits for a frame (SimBus.recv); advance() lets idle time pass explicitly.
+
+Clock modes: "free" (default) runs the clock whenever the rig is busy, as fast as the
+machine allows, so a move or sweep completes while the host waits for it; a host
+command sent in the middle of a motion lands wherever the simulation has got to.
+"manual" runs it only to carry frames (a request and its answer) and when advance()
+is called, so a test can put a command at a chosen instant of a motion.
 """
 from __future__ import annotations
 
@@ -17,7 +23,7 @@ import time
 from typing import Callable
 
 from .plant import Plant, TestSignalPlant
-from .sil import BUSY_CONVERTING, Sil
+from .sil import BUSY_BUS, BUSY_CONVERTING, Sil
 
 DEFAULT_NODE_ID = 0x10
 SLICE_US = 2000  # virtual time simulated between two looks at the host side
@@ -38,7 +44,10 @@ class PeriodicFrame:
 
 class Rig:
     def __init__(self, plant: Plant | None = None, node_id: int = DEFAULT_NODE_ID,
-                 clock_offset_us: int = 0, library=None):
+                 clock_offset_us: int = 0, library=None, clock: str = "free"):
+        if clock not in ("free", "manual"):
+            raise ValueError(f"clock={clock!r}: expected 'free' or 'manual'")
+        self.clock = clock
         self.sil = Sil(library)
         self.plant = plant or TestSignalPlant()
         self.node_id = node_id
@@ -158,7 +167,10 @@ class Rig:
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
         with self.cond:
             while not has_frame() and not self.closed:
-                if self.busy():
+                busy = self.sil.busy()
+                if self.clock == "manual":
+                    busy &= BUSY_BUS
+                if busy:
                     self.step()
                     continue
                 remaining = None if deadline is None else deadline - time.monotonic()

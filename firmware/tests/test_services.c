@@ -1,0 +1,157 @@
+/* test_services.c -- PDO mapping rules, EMCY, FIFO overflow, interlock, resets. */
+#include <string.h>
+
+#include "app.h"
+#include "minitest.h"
+#include "test_hal.h"
+
+#define NODE 0x10
+
+static int count_frames(uint16_t id)
+{
+    int n = 0;
+    for (unsigned i = 0; i < th.n_frames; i++)
+        n += th.frames[i].id == id;
+    return n;
+}
+
+static const can_frame_t *last_frame(uint16_t id)
+{
+    for (unsigned i = th.n_frames; i > 0; i--)
+        if (th.frames[i - 1].id == id)
+            return &th.frames[i - 1];
+    return 0;
+}
+
+static void start_node(void)
+{
+    can_frame_t f = {.id = 0, .dlc = 2, .data = {0x01, NODE}};
+    th_rx(&f);
+}
+
+static void test_pdo_mapping_follows_the_cia301_procedure(void)
+{
+    th_power_on(NODE);
+    /* TPDO 1 is valid: its mapping may not change */
+    CHECK_EQ(th_sdo_write(NODE, 0x1A00, 0, 0, 1), 0x06010000u);
+    CHECK_EQ(th_sdo_write(NODE, 0x1800, 1, 0x80000190u, 4), 0);   /* invalidate */
+    CHECK_EQ(th_sdo_write(NODE, 0x1A00, 1, 0x60410010u, 4), 0x06010000u); /* sub 0 is still 3 */
+    CHECK_EQ(th_sdo_write(NODE, 0x1A00, 0, 0, 1), 0);
+    CHECK_EQ(th_sdo_write(NODE, 0x1A00, 1, 0x10000020u, 4), 0x06040041u); /* device type: not mappable */
+    CHECK_EQ(th_sdo_write(NODE, 0x1A00, 1, 0x60410008u, 4), 0x06040041u); /* half an object */
+    CHECK_EQ(th_sdo_write(NODE, 0x1A00, 1, 0x60410010u, 4), 0);   /* statusword */
+    CHECK_EQ(th_sdo_write(NODE, 0x1A00, 2, 0x60640020u, 4), 0);   /* position actual */
+    CHECK_EQ(th_sdo_write(NODE, 0x1A00, 3, 0x68640020u, 4), 0);   /* position actual axis 2 */
+    CHECK_EQ(th_sdo_write(NODE, 0x1A00, 0, 3, 1), 0x06040042u);   /* 80 bits do not fit */
+    CHECK_EQ(th_sdo_write(NODE, 0x1A00, 0, 2, 1), 0);
+    CHECK_EQ(th_sdo_write(NODE, 0x1800, 2, 1, 1), 0x06090030u);   /* SYNC types: no SYNC here */
+    CHECK_EQ(th_sdo_write(NODE, 0x1800, 1, 0x20000190u, 4), 0x06090030u); /* 29-bit */
+    CHECK_EQ(th_sdo_write(NODE, 0x1800, 1, 0x00000190u, 4), 0);   /* valid again */
+    th.n_frames = 0;
+    start_node();
+    const can_frame_t *f = last_frame(0x190);
+    CHECK(f != 0, "remapped TPDO 1 not sent on entering OPERATIONAL");
+    if (f) {
+        CHECK_EQ(f->dlc, 6);
+        CHECK_EQ(f->data[0] | f->data[1] << 8, 0x0640); /* statusword of axis 1 */
+    }
+}
+
+static void test_statusword_tpdo_sends_on_change_when_enabled(void)
+{
+    th_power_on(NODE);
+    CHECK_EQ(th_sdo_write(NODE, 0x1802, 1, 0x00000390u, 4), 0);
+    start_node();
+    CHECK_EQ(count_frames(0x390), 1);
+    th.n_frames = 0;
+    CHECK_EQ(th_sdo_write(NODE, 0x6040, 0, 0x06, 2), 0);
+    th_wait_ms(2);
+    const can_frame_t *f = last_frame(0x390);
+    CHECK(f != 0, "no TPDO 3 after a state change");
+    if (f)
+        CHECK_EQ(f->data[0] | f->data[1] << 8, 0x0631);
+    th.n_frames = 0;
+    th_wait_ms(50);
+    CHECK_EQ(count_frames(0x390), 0); /* nothing changed, nothing sent */
+}
+
+static void test_fifo_overflow_is_counted_flagged_and_reported(void)
+{
+    th_power_on(NODE);
+    start_node();
+    CHECK_EQ(th_sdo_write(NODE, 0x2100, 2, 1, 1), 0); /* free-running acquisition */
+    th.can_refuse = true;                              /* the bus carries nothing */
+    th_wait_ms(200);                                   /* 400 conversions > 128 FIFO places */
+    th.can_refuse = false;
+    th_wait_ms(1);
+    uint32_t lost = 0;
+    CHECK_EQ(th_sdo_read(NODE, 0x2100, 5, &lost), 0);
+    CHECK(lost > 200, "only %u samples counted lost", lost);
+    th_wait_ms(200);
+    int flagged = 0, emcy = 0;
+    for (unsigned i = 0; i < th.n_frames; i++) {
+        if (th.frames[i].id == 0x290 && (th.frames[i].data[1] & 0x40))
+            flagged++;
+        if (th.frames[i].id == 0x090 && th.frames[i].data[0] == 0x30 && th.frames[i].data[1] == 0xFF)
+            emcy++;
+    }
+    CHECK(flagged >= 1, "no sample carries the samples-lost flag");
+    CHECK(emcy >= 1, "no EMCY 0xFF30");
+}
+
+static void test_interlock_closes_shutter_and_blocks_opening(void)
+{
+    th_power_on(NODE);
+    start_node();
+    CHECK_EQ(th_sdo_write(NODE, 0x2130, 1, 1, 1), 0);
+    CHECK(th.shutter, "shutter not open");
+    th.n_frames = 0;
+    th.interlock = false;
+    th_wait_ms(2);
+    CHECK(!th.shutter, "shutter still open with the interlock open");
+    const can_frame_t *f = last_frame(0x090);
+    CHECK(f && f->data[0] == 0x00 && f->data[1] == 0x90, "no EMCY 0x9000");
+    CHECK_EQ(th_sdo_write(NODE, 0x2130, 1, 1, 1), 0x08000022u);
+    th.interlock = true;
+    th_wait_ms(2);
+    CHECK_EQ(th_sdo_write(NODE, 0x2130, 1, 1, 1), 0);
+}
+
+static void test_reset_communication_restores_comm_defaults_only(void)
+{
+    th_power_on(NODE);
+    CHECK_EQ(th_sdo_write(NODE, 0x1017, 0, 250, 2), 0);
+    CHECK_EQ(th_sdo_write(NODE, 0x2100, 1, 1000, 2), 0);
+    can_frame_t f = {.id = 0, .dlc = 2, .data = {0x82, NODE}};
+    th_rx(&f);
+    uint32_t v = 0;
+    CHECK_EQ(th_sdo_read(NODE, 0x1017, 0, &v), 0);
+    CHECK_EQ(v, 1000);
+    CHECK_EQ(th_sdo_read(NODE, 0x2100, 1, &v), 0);
+    CHECK_EQ(v, 1000); /* application object kept */
+    f.data[0] = 0x81;
+    th_rx(&f);
+    CHECK_EQ(th_sdo_read(NODE, 0x2100, 1, &v), 0);
+    CHECK_EQ(v, 2000); /* reset node: everything to defaults */
+}
+
+static void test_gain_thresholds_keep_hysteresis(void)
+{
+    th_power_on(NODE);
+    CHECK_EQ(th_sdo_write(NODE, 0x2120, 5, 800000, 4), 0x06090030u); /* up x 10 >= down */
+    CHECK_EQ(th_sdo_write(NODE, 0x2120, 5, 500000, 4), 0);
+    CHECK_EQ(th_sdo_write(NODE, 0x2120, 1, 1, 1), 0);  /* manual */
+    CHECK_EQ(th_sdo_write(NODE, 0x2120, 2, 5, 1), 0);
+    CHECK_EQ(th.gain, 5);
+}
+
+void run_service_tests(void);
+void run_service_tests(void)
+{
+    mt_run("pdo: mapping follows the CiA 301 procedure and its abort codes", test_pdo_mapping_follows_the_cia301_procedure);
+    mt_run("pdo: the statusword TPDO, once enabled, is sent on change only", test_statusword_tpdo_sends_on_change_when_enabled);
+    mt_run("acq: FIFO overflow is counted, flagged in the next sample and sent as EMCY", test_fifo_overflow_is_counted_flagged_and_reported);
+    mt_run("io: an open interlock closes the shutter and refuses opening", test_interlock_closes_shutter_and_blocks_opening);
+    mt_run("nmt: reset communication restores 0x1000-0x1FFF only", test_reset_communication_restores_comm_defaults_only);
+    mt_run("gain: thresholds keep their hysteresis; manual stage selects at once", test_gain_thresholds_keep_hysteresis);
+}
