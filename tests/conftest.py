@@ -7,6 +7,8 @@ import os
 
 import pytest
 
+from .support import make_rig
+
 IN_CI = os.environ.get("CI", "").lower() == "true"
 
 
@@ -17,3 +19,23 @@ def pytest_runtest_makereport(item, call):
     if IN_CI and report.skipped and not hasattr(report, "wasxfail"):
         report.outcome = "failed"
         report.longrepr = f"skipped in CI, which counts as a failure: {report.longrepr}"
+
+@pytest.fixture
+def rig():
+    """(network, node, frames): canopen master, RemoteNode 0x10 with the EDS, frame log.
+    The rig's clock runs free: motions complete while the host waits."""
+    net, node, frames = make_rig()
+    try:
+        yield net, node, frames
+    finally:
+        net.disconnect()
+
+
+@pytest.fixture
+def manual_rig():
+    """Like rig, but virtual time passes only to carry frames and on bus.advance()."""
+    net, node, frames = make_rig(clock="manual")
+    try:
+        yield net, node, frames
+    finally:
+        net.disconnect()

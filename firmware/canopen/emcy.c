@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "can_tx.h"
+#include "hal.h"
 #include "nmt.h"
 #include "od.h"
 
@@ -135,6 +136,8 @@ void emcy_process(uint32_t dt_us)
     if (st == NMT_STOPPED || st == NMT_INITIALISING)
         return; /* EMCY is not sent in STOPPED; it goes out once the node is started again */
     uint32_t inhibit_us = (uint32_t)g_od.inhibit_time_emcy * 100u;
+    if (s.since_last_us < inhibit_us)
+        hal_request_wakeup(inhibit_us - s.since_last_us);
     while (s.n_pending && s.since_last_us >= inhibit_us && can_tx_space() > 0) {
         can_tx_send(&s.pending[0]);
         for (unsigned i = 1; i < s.n_pending; i++)

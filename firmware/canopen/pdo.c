@@ -5,6 +5,7 @@
 
 #include "can_tx.h"
 #include "emcy.h"
+#include "hal.h"
 #include "nmt.h"
 #include "od.h"
 
@@ -229,7 +230,11 @@ void pdo_process(uint32_t dt_us)
         uint32_t event_us = (uint32_t)g_od.tpdo_communication_parameter[n].event_timer * 1000u;
         bool changed = !m->sent_once || memcmp(f.data, m->last, m->len) != 0;
         bool due = event_us && m->since_sent_us >= event_us;
-        if ((changed && m->since_sent_us >= inhibit_us) || due) {
+        if (changed && !due && m->since_sent_us < inhibit_us) {
+            hal_request_wakeup(inhibit_us - m->since_sent_us); /* the change goes out when the inhibit ends */
+            continue;
+        }
+        if (changed || due) {
             if (!can_tx_send(&f))
                 continue;
             memcpy(m->last, f.data, m->len);

@@ -20,6 +20,12 @@
 /* Free-running 32-bit microsecond counter; wraps after 2^32 us. */
 uint32_t hal_time_us(void);
 
+/* The main loop has timed work due in delay_us that no interrupt will bring (a change
+ * held back by an inhibit time).  A board whose main loop spins ignores this; a
+ * simulated board must not stop its clock before then.  Periodic housekeeping such as
+ * the heartbeat is not announced: a simulator may freeze time while only that remains. */
+void hal_request_wakeup(uint32_t delay_us);
+
 /* --- critical sections (the step and conversion interrupts vs. the main loop) - */
 uint32_t hal_irq_save(void);
 void hal_irq_restore(uint32_t state);

@@ -29,6 +29,7 @@ void th_power_on(uint8_t node_id)
 
 uint32_t hal_time_us(void) { return th.time_us; }
 uint32_t hal_irq_save(void) { return 0; }
+void hal_request_wakeup(uint32_t delay_us) { (void)delay_us; } /* the tests move time themselves */
 void hal_irq_restore(uint32_t s) { (void)s; }
 
 void hal_step_timer_start(uint32_t hz)

@@ -27,9 +27,8 @@ class Plant(abc.ABC):
     axes = REFERENCE_BUILD
 
     def attach(self, rig) -> None:
-        """Configures the virtual board (switches, power-on positions, inputs)."""
+        """Configures the virtual board (switches, power-on positions)."""
         configure_switches(rig.sil, self.axes)
-        rig.sil.set_inputs(interlock_closed=True, lamp_ready=True)
 
     @abc.abstractmethod
     def convert(self, t_us: int, steps: tuple[int, int, int, int], gain_stage: int,

@@ -22,6 +22,7 @@ import threading
 import time
 from typing import Callable
 
+from . import faults as _faults
 from .plant import Plant, TestSignalPlant
 from .sil import BUSY_BUS, BUSY_CONVERTING, Sil
 
@@ -48,6 +49,10 @@ class Rig:
         if clock not in ("free", "manual"):
             raise ValueError(f"clock={clock!r}: expected 'free' or 'manual'")
         self.clock = clock
+        self.clock_offset_us = clock_offset_us
+        self.inputs = {"interlock_closed": True, "lamp_ready": True}
+        self._faults: list[tuple[int, int, _faults.Fault]] = []
+        self.fault_log: list[str] = []
         self.sil = Sil(library)
         self.plant = plant or TestSignalPlant()
         self.node_id = node_id
@@ -59,6 +64,7 @@ class Rig:
         self.closed = False
         self.frames_to_host = 0
         self.plant.attach(self)
+        self.sil.set_inputs(**self.inputs)
         self.sil.set_adc(self._convert)
         self.sil.power_on(node_id, clock_offset_us)
 
@@ -111,7 +117,44 @@ class Rig:
             return task
 
     def busy(self) -> bool:
+        """True while the rig has something to do, or a scheduled fault is due while it does."""
         return self.sil.busy() != 0
+
+    def set_inputs(self, interlock_closed: bool | None = None, lamp_ready: bool | None = None) -> None:
+        """Safety interlock and lamp-ready inputs of the board, now."""
+        with self.cond:
+            if interlock_closed is not None:
+                self.inputs["interlock_closed"] = bool(interlock_closed)
+            if lamp_ready is not None:
+                self.inputs["lamp_ready"] = bool(lamp_ready)
+            self.sil.set_inputs(**self.inputs)
+            self.cond.notify_all()
+
+    def schedule_fault(self, kind: str, at_s: float | None = None, **params) -> None:
+        """Injects a fault at virtual time at_s (now if None); see gonio_sim.faults."""
+        with self.cond:
+            at = self.now_us if at_s is None else round(at_s * 1e6)
+            f = _faults.make_fault(kind, at, params)
+            heapq.heappush(self._faults, (at, next(self._seq), f))
+            if at <= self.now_us:
+                self._apply_faults()
+            self.cond.notify_all()
+
+    def _apply_faults(self) -> None:
+        while self._faults and self._faults[0][0] <= self.now_us:
+            _, _, f = heapq.heappop(self._faults)
+            _faults.apply(self, f)
+            self.fault_log.append(f.describe())
+
+    def bus_report(self) -> dict:
+        """Frames and bus load so far (load = share of the elapsed time the bus was busy)."""
+        st = self.sil.bus_stats()
+        t = max(1, self.now_us)
+        return {"rig_time_s": self.now_us / 1e6, "frames_device": st.frames_device, "frames_host": st.frames_host,
+                "bits_device": st.bits_device, "bits_host": st.bits_host,
+                "bus_load": (st.bits_device + st.bits_host) / t, "error_frames": st.error_frames,
+                "dropped_to_host": st.dropped_to_host, "dropped_from_host": st.dropped_from_host,
+                "device_error_state": ("active", "passive", "bus-off")[min(st.error_state, 2)]}
 
     # -- advancing the clock ------------------------------------------------------------
     def _fire_periodic(self) -> None:
@@ -137,13 +180,17 @@ class Rig:
         and, unless the sample stream is flowing, only up to the first frame that
         reaches the host, so that the host answers at the virtual instant it would."""
         with self.cond:
+            self._apply_faults()
             self._fire_periodic()
             t_end = self.now_us + max_us
             if self._periodic:
                 t_end = min(t_end, max(self._periodic[0][0], self.now_us))
+            if self._faults:
+                t_end = min(t_end, max(self._faults[0][0], self.now_us))
             streaming = bool(self.sil.busy() & BUSY_CONVERTING)
             self.sil.run_until(t_end, stop_at_host_rx=not streaming)
             self._check()
+            self._apply_faults()
             self._fire_periodic()
             return self._deliver()
 

@@ -2,7 +2,7 @@
 import canopen
 import pytest
 
-from .conftest import axis_index, enable, sync
+from ..support import axis_index, enable, sync
 
 NODE = 0x10
 

@@ -5,7 +5,7 @@ import struct
 import canopen
 import pytest
 
-from .conftest import axis_index, enable
+from ..support import axis_index, enable
 
 
 def abort_code(fn):

@@ -6,7 +6,7 @@ import can
 
 from gonio.stream import StreamLayout, decode
 
-from .conftest import enable, home
+from ..support import enable, home
 
 NODE = 0x10
 

@@ -1,5 +1,10 @@
 /* sil_board.c -- the virtual board of the SIL build: hal.h on a virtual clock.
  *
+ * Its timers run free from power-on, as an MCU's do: the step tick falls on multiples
+ * of its period, conversions on multiples of theirs, the periodic main loop on
+ * multiples of the loop period; starting one only enables its interrupt.  So the phase
+ * of a motion against the conversions never depends on when a host frame arrived.
+ *
  * Events in time order: CAN bus frame ends, the step timer, the ADC data-ready and
  * the main loop (after every interrupt-like event, and at least every loop period).
  * At equal times the bus goes first, then the step tick, then the conversion, so
@@ -29,6 +34,7 @@ static struct {
     uint32_t loop_period;
     uint64_t loop_next, loop_last;
     int loop_due;
+    uint64_t wake_at;  /* timed work the firmware announced (0: none) */
     /* plant-facing state */
     int32_t phys[4];
     int stall[4];
@@ -47,7 +53,24 @@ static struct {
 
 uint32_t hal_time_us(void) { return (uint32_t)(b.now - b.boot) + b.clock_offset; }
 uint32_t hal_irq_save(void) { return 0; }   /* events never preempt each other here */
+
+void hal_request_wakeup(uint32_t delay_us)
+{
+    uint64_t t = b.now + (delay_us ? delay_us : 1);
+    if (!b.wake_at || t < b.wake_at)
+        b.wake_at = t;
+}
 void hal_irq_restore(uint32_t state) { (void)state; }
+
+/* First instant after `now` on the grid t0 + k * 1e6 / hz. */
+static uint64_t next_on_grid(uint64_t t0, uint32_t hz, uint64_t now, uint64_t *k)
+{
+    uint64_t kk = ((now - t0) * hz) / 1000000u + 1;
+    while (t0 + (kk * 1000000u) / hz <= now)
+        kk++;
+    *k = kk;
+    return t0 + (kk * 1000000u) / hz;
+}
 
 void hal_step_timer_start(uint32_t hz)
 {
@@ -55,9 +78,8 @@ void hal_step_timer_start(uint32_t hz)
         return;
     b.step_on = 1;
     b.step_hz = hz ? hz : 1;
-    b.step_t0 = b.now;
-    b.step_k = 1;
-    b.step_next = b.now + 1000000u / b.step_hz;
+    b.step_t0 = b.boot;
+    b.step_next = next_on_grid(b.step_t0, b.step_hz, b.now, &b.step_k);
 }
 
 void hal_step_timer_stop(void) { b.step_on = 0; }
@@ -87,7 +109,8 @@ void hal_adc_start(uint32_t period_us)
 {
     b.adc_on = 1;
     b.adc_period = period_us ? period_us : 1;
-    b.adc_next = b.now + b.adc_period;
+    uint64_t since = b.now - b.boot;
+    b.adc_next = b.boot + (since / b.adc_period + 1) * b.adc_period;
 }
 
 void hal_adc_stop(void) { b.adc_on = 0; }
@@ -103,6 +126,8 @@ void hal_can_recover(void) { bus_device_recover(b.now); }
 static uint64_t next_event(void)
 {
     uint64_t t = b.loop_due ? b.now : b.loop_next;
+    if (b.wake_at && b.wake_at < t)
+        t = b.wake_at;
     uint64_t e = bus_next_event();
     if (e < t)
         t = e;
@@ -117,7 +142,10 @@ static void main_loop(void)
 {
     uint64_t dt = b.now - b.loop_last;
     b.loop_last = b.now;
-    b.loop_next = b.now + b.loop_period;
+    if (b.wake_at && b.wake_at <= b.now)
+        b.wake_at = 0; /* the firmware asks again if its work is still not due */
+    if (b.loop_next <= b.now) /* the periodic pass keeps its grid whatever woke the loop */
+        b.loop_next = b.boot + ((b.now - b.boot) / b.loop_period + 1) * b.loop_period;
     b.loop_due = 0;
     app_process((uint32_t)(dt > 0xFFFFFFFFu ? 0xFFFFFFFFu : dt));
 }
@@ -152,7 +180,7 @@ int sil_run_until(uint64_t t_end, int stop_at_host_rx)
             app_on_conversion(hal_time_us(), det, ref);
             b.loop_due = 1;
         }
-        if (b.loop_due || b.loop_next <= t)
+        if (b.loop_due || b.loop_next <= t || (b.wake_at && b.wake_at <= t))
             main_loop();
         if (stop_at_host_rx && bus_host_pending() > before)
             return 1;
@@ -177,6 +205,7 @@ void sil_power_on(uint32_t node_id, uint32_t clock_offset_us)
     b.shutter = 0;
     memset(b.enabled, 0, sizeof b.enabled);
     b.powered = 1;
+    b.wake_at = 0;
     b.loop_last = b.now;
     app_init((uint8_t)node_id);
     main_loop();
@@ -187,7 +216,7 @@ uint64_t sil_now(void) { return b.now; }
 int sil_busy(void)
 {
     return (b.step_on ? SIL_BUSY_STEPPING : 0) | (b.adc_on ? SIL_BUSY_CONVERTING : 0) |
-           (bus_busy() ? SIL_BUSY_BUS : 0) | (b.loop_due ? SIL_BUSY_MAIN_LOOP : 0);
+           (bus_busy() ? SIL_BUSY_BUS : 0) | ((b.loop_due || b.wake_at) ? SIL_BUSY_MAIN_LOOP : 0);
 }
 
 int sil_host_send(const sil_frame_t *f) { return bus_host_send(f, b.now); }

@@ -1,0 +1,187 @@
+"""The live endpoint: a rig paced to wall-clock time behind a socketcand server.
+
+    gonio-sim serve --port 29536 [--speed 1.0] [--sample aerogel --seed 3] [--fault ...]
+
+Any python-can program then reaches the simulated rig across processes exactly as a
+socketcand gateway next to a real rig:  can.Bus(interface="socketcand",
+host="127.0.0.1", port=29536, channel="can0").  The protocol is socketcand's raw
+mode: the server greets with "< hi >", answers "< open CH >" and "< rawmode >" with
+"< ok >", forwards "< send ID DLC B0 .. >" to the bus and sends every frame as
+"< frame ID SEC.USEC HEXDATA >" (SEC.USEC is the rig's virtual time).
+
+Pacing: virtual time follows wall-clock time times `speed`.  Determinism is not a goal
+here (the host's timing is the wall clock); the in-process bus is the deterministic one.
+"""
+from __future__ import annotations
+
+import queue
+import re
+import socket
+import threading
+import time
+
+from .rig import Rig
+
+_SEND = re.compile(r"<\s*send\s+([0-9A-Fa-f]+)\s+([0-9A-Fa-f]+)((?:\s+[0-9A-Fa-f]{1,2})*)\s*>")
+
+
+class _Client:
+    def __init__(self, server: "LiveServer", conn: socket.socket, addr):
+        self.server, self.conn, self.addr = server, conn, addr
+        self.out: queue.Queue[bytes | None] = queue.Queue()
+        self.raw = False
+        self.alive = True
+
+    def run(self) -> None:
+        writer = threading.Thread(target=self._write, daemon=True)
+        writer.start()
+        self._send_now(b"< hi >")
+        buf = ""
+        try:
+            while self.alive and not self.server.stopping.is_set():
+                data = self.conn.recv(4096)
+                if not data:
+                    break
+                buf += data.decode("ascii", errors="replace")
+                while True:
+                    start, end = buf.find("<"), buf.find(">")
+                    if start < 0 or end < 0:
+                        break
+                    self._command(buf[start:end + 1])
+                    buf = buf[end + 1:]
+        except OSError:
+            pass
+        finally:
+            self.close()
+
+    def _send_now(self, msg: bytes) -> None:
+        # handshake replies go out alone: python-can's client compares each recv() exactly
+        self.conn.sendall(msg)
+
+    def _command(self, cmd: str) -> None:
+        words = cmd.strip("<> ").split()
+        if not words:
+            return
+        if words[0] == "open":
+            self._send_now(b"< ok >")
+        elif words[0] == "rawmode":
+            self.raw = True
+            self._send_now(b"< ok >")
+        elif words[0] == "send":
+            m = _SEND.fullmatch(cmd.strip())
+            if not m:
+                self.out.put(f"< error malformed send: {cmd} >".encode())
+                return
+            can_id, dlc = int(m.group(1), 16), int(m.group(2), 16)
+            data = bytes(int(b, 16) for b in m.group(3).split())
+            if can_id > 0x7FF or dlc != len(data) or dlc > 8:
+                self.out.put(f"< error unsupported frame: {cmd} >".encode())
+                return
+            self.server.rig.send(can_id, data)
+        else:
+            self.out.put(f"< error unsupported command: {words[0]} >".encode())
+
+    def deliver(self, ts: float, can_id: int, data: bytes) -> None:
+        if self.raw:
+            sec = int(ts)
+            usec = int(round((ts - sec) * 1e6))
+            self.out.put(f"< frame {can_id:03X} {sec}.{usec:06d} {data.hex().upper()} >".encode())
+
+    def _write(self) -> None:
+        while True:
+            msg = self.out.get()
+            if msg is None:
+                return
+            chunk = [msg]
+            while not self.out.empty() and len(chunk) < 256:
+                nxt = self.out.get_nowait()
+                if nxt is None:
+                    self.out.put(None)
+                    break
+                chunk.append(nxt)
+            try:
+                self.conn.sendall(b"".join(chunk))
+            except OSError:
+                self.alive = False
+                return
+
+    def close(self) -> None:
+        if self.alive:
+            self.alive = False
+            self.out.put(None)
+            try:
+                self.conn.close()
+            except OSError:
+                pass
+            self.server._drop(self)
+
+
+class LiveServer:
+    """socketcand server in front of one rig, paced to wall-clock time."""
+
+    def __init__(self, rig: Rig, host: str = "127.0.0.1", port: int = 29536, speed: float = 1.0):
+        if speed <= 0:
+            raise ValueError(f"speed {speed}: expected a positive factor of wall-clock time")
+        self.rig, self.speed = rig, speed
+        self.sock = socket.create_server((host, port))
+        self.address = self.sock.getsockname()
+        self.clients: list[_Client] = []
+        self.lock = threading.Lock()
+        self.stopping = threading.Event()
+        rig.add_listener(self._broadcast)
+
+    def _broadcast(self, ts, can_id, data) -> None:
+        with self.lock:
+            clients = list(self.clients)
+        for c in clients:
+            c.deliver(ts, can_id, data)
+
+    def _drop(self, c: _Client) -> None:
+        with self.lock:
+            if c in self.clients:
+                self.clients.remove(c)
+
+    def _accept(self) -> None:
+        self.sock.settimeout(0.2)
+        while not self.stopping.is_set():
+            try:
+                conn, addr = self.sock.accept()
+            except (socket.timeout, OSError):
+                continue
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            c = _Client(self, conn, addr)
+            with self.lock:
+                self.clients.append(c)
+            threading.Thread(target=c.run, daemon=True).start()
+
+    def _pace(self) -> None:
+        wall0, virt0 = time.monotonic(), self.rig.now_us
+        while not self.stopping.is_set():
+            target = virt0 + round((time.monotonic() - wall0) * 1e6 * self.speed)
+            while self.rig.now_us < target and not self.stopping.is_set():
+                self.rig.step(min(2000, target - self.rig.now_us))
+            time.sleep(0.0005)
+
+    def serve_forever(self) -> None:
+        threading.Thread(target=self._accept, daemon=True).start()
+        try:
+            self._pace()
+        finally:
+            self.close()
+
+    def start(self) -> "LiveServer":
+        threading.Thread(target=self._accept, daemon=True).start()
+        threading.Thread(target=self._pace, daemon=True).start()
+        return self
+
+    def close(self) -> None:
+        self.stopping.set()
+        with self.lock:
+            clients = list(self.clients)
+        for c in clients:
+            c.close()
+        try:
+            self.sock.close()
+        except OSError:
+            pass
+        self.rig.close()
