@@ -23,6 +23,15 @@ _MAPPABLE = {0x01: (1, False), 0x02: (1, True), 0x03: (2, True), 0x04: (4, True)
              0x06: (2, False), 0x07: (4, False), 0x10: (3, True), 0x16: (3, False)}
 
 
+def _flag_bits(stream_path: Path = STREAM_PATH) -> dict[str, int]:
+    desc = tomllib.loads(Path(stream_path).read_text())["gain_and_flags"]
+    return {k: ((1 << int(v["bits"])) - 1) << int(v["lsb"]) for k, v in desc.items()}
+
+
+# masks of the gain-and-flags byte, by name (from protocol/sample_stream.toml)
+FLAG_BITS = _flag_bits()
+
+
 class StreamLayoutError(ValueError):
     """The EDS / stream description (or a device's mapping) cannot be decoded."""
 

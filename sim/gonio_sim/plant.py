@@ -46,6 +46,9 @@ class TestSignalPlant(Plant):
         self.sigma_deg = sigma_deg
         self.background_a = background_a
 
+    def remove_sample(self) -> None:
+        """The test signal is a beam in an empty holder already."""
+
     def current(self, az_deg: float, el_deg: float, shutter_open: bool) -> float:
         if not shutter_open:
             return 0.0

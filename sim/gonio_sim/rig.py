@@ -43,6 +43,29 @@ class PeriodicFrame:
         self.active = True
 
 
+class Operator:
+    """The simulated operator's hands: what a person does at the rig between commands
+    (the host finds this as bus.rig.operator; a real rig has a person instead)."""
+
+    def __init__(self, rig: "Rig"):
+        self._rig = rig
+
+    def _plant_call(self, name: str) -> None:
+        fn = getattr(self._rig.plant, name, None)
+        if fn is None:
+            raise RigError(f"the plant {type(self._rig.plant).__name__} has no sample holder ({name})")
+        with self._rig.cond:
+            fn()
+
+    def remove_sample(self) -> None:
+        """Empties the sample holder: the detector sees the reference beam itself."""
+        self._plant_call("remove_sample")
+
+    def insert_sample(self) -> None:
+        """Puts the rig's sample back into the holder."""
+        self._plant_call("insert_sample")
+
+
 class Rig:
     def __init__(self, plant: Plant | None = None, node_id: int = DEFAULT_NODE_ID,
                  clock_offset_us: int = 0, library=None, clock: str = "free"):
@@ -63,6 +86,7 @@ class Rig:
         self._error: BaseException | None = None
         self.closed = False
         self.frames_to_host = 0
+        self.operator = Operator(self)
         self.plant.attach(self)
         self.sil.set_inputs(**self.inputs)
         self.sil.set_adc(self._convert)

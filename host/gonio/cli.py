@@ -1,0 +1,289 @@
+"""gonio -- the command line of the open goniophotometer.
+
+    gonio status   [--bus URI]                    what the controller reports
+    gonio home     [--bus URI] [--axes 1,2,3,4]   enable and home axes
+    gonio plan     --strategy S --theta-in 30     print and cost a plan without a rig
+    gonio measure  --sample NAME --theta-in 0,30,60 --strategy S -o run.h5
+    gonio reduce   run.h5 -o brtf.h5
+    gonio integrate FILE... [--json]              tau_dh +- sigma per incidence
+
+Every command takes --json for machine-readable output.  The bus: --bus, else
+$GONIO_BUS, else a config file, else the simulator (with a banner saying so).
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from . import __version__
+
+
+class UsageError(Exception):
+    """Bad command-line input, found before anything moves."""
+
+
+def _floats(text: str, what: str) -> list[float]:
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError as e:
+        raise UsageError(f"{what} {text!r}: expected comma-separated numbers in degrees, e.g. 0,30,60") from e
+
+
+def _emit(args, data: dict, text: str) -> None:
+    if args.json:
+        print(json.dumps(data, indent=1, default=str))
+    else:
+        print(text)
+
+
+def _console(args):
+    from rich.console import Console
+    return Console(stderr=True, quiet=args.json)
+
+
+def _spec(args, sim_options: dict | None = None):
+    from .driver.bus_uri import parse_bus_uri, resolve_bus
+    spec = resolve_bus(args.bus)
+    if spec.simulated and sim_options:
+        uri = spec.uri + ("&" if "?" in spec.uri else "?") + "&".join(f"{k}={v}" for k, v in sim_options.items()
+                                                                       if v is not None)
+        spec = parse_bus_uri(uri, spec.source)
+    return spec
+
+
+def _banner(console, spec) -> None:
+    if spec.simulated:
+        console.print("[bold yellow]SIMULATED RIG[/]: the controller firmware runs in gonio_sim in virtual time "
+                      f"({spec.describe()})")
+    else:
+        console.print(f"rig on {spec.describe()}")
+
+
+def _strategy(name: str, args):
+    from .scan.strategies import make_strategy
+    return make_strategy(name, rate_hz=args.rate, spacing_deg=getattr(args, "spacing", None))
+
+
+# -- commands -------------------------------------------------------------------------------
+
+def cmd_status(args) -> int:
+    from .driver.acquisition import max_sample_rate_hz
+    from .driver.axes import all_axes
+    from .driver.device import Device
+    console = _console(args)
+    spec = _spec(args)
+    _banner(console, spec)
+    with Device(spec) as dev:
+        axes = all_axes(dev)
+        st = {n: {"name": a.name, "statusword": a.statusword(), "position_deg": a.position_deg(),
+                  "homed": a.homed(), "mode": dev.read(a.obj(0x6061))} for n, a in axes.items()}
+        data = {"identity": dataclasses.asdict(dev.identity) | {"dictionary_digest": dev.identity.dictionary_digest.hex()},
+                "axes": st, "error_register": dev.read(0x1001),
+                "interlock_closed": bool(dev.read(0x2131, 1)), "lamp_ready": bool(dev.read(0x2131, 2)),
+                "shutter_open": bool(dev.read(0x2130, 2)), "sample_rate_hz": dev.read(0x2100, 1),
+                "max_sample_rate_hz": max_sample_rate_hz(dev), "simulated": spec.simulated}
+        lines = [f"device   {dev.identity.describe()}",
+                 f"inputs   interlock {'closed' if data['interlock_closed'] else 'OPEN'}, lamp "
+                 f"{'ready' if data['lamp_ready'] else 'NOT ready'}, shutter {'open' if data['shutter_open'] else 'closed'}",
+                 f"stream   {data['sample_rate_hz']} samples/s (the bus carries up to {data['max_sample_rate_hz']})"]
+        for n, a in st.items():
+            lines.append(f"axis {n}   {a['name']:<19} statusword 0x{a['statusword']:04X}  {a['position_deg']:10.4f} deg"
+                         f"  {'homed' if a['homed'] else 'NOT homed'}")
+        _emit(args, data, "\n".join(lines))
+    return 0
+
+
+def cmd_home(args) -> int:
+    from .driver.axes import all_axes
+    from .driver.device import Device
+    console = _console(args)
+    spec = _spec(args)
+    _banner(console, spec)
+    wanted = [int(x) for x in args.axes.split(",")]
+    if any(n not in (1, 2, 3, 4) for n in wanted):
+        raise UsageError(f"--axes {args.axes}: expected axis numbers 1..4")
+    out = {}
+    with Device(spec) as dev:
+        axes = all_axes(dev)
+        for n in wanted:
+            axes[n].enable()
+            out[n] = axes[n].to_degrees(axes[n].home())
+            console.print(f"axis {n} ({axes[n].name}) homed: {out[n]:.4f} deg")
+    _emit(args, {"homed_deg": out}, "homed: " + ", ".join(f"axis {n} at {v:.4f} deg" for n, v in out.items()))
+    return 0
+
+
+def eds_kinematics():
+    """Kinematics of the four axes from the EDS defaults (for costing without a rig)."""
+    from fractions import Fraction
+
+    import canopen
+
+    from .driver.axes import Kinematics
+    from .protocol_files import EDS_PATH
+    od = canopen.import_od(str(EDS_PATH), 0x10)
+    out = {}
+    for n in (1, 2, 3, 4):
+        b = 0x800 * (n - 1)
+        scale = Fraction(od[0x2010 + n - 1][1].default, od[0x2010 + n - 1][2].default)
+        f = float(scale)
+        lo, hi = od[0x607D + b][1].default, od[0x607D + b][2].default
+        out[n] = Kinematics(scale, od[0x607F + b].default / f, od[0x6083 + b].default / f,
+                            od[0x6084 + b].default / f, (lo / f, hi / f) if lo < hi else None)
+    return out
+
+
+def cmd_plan(args) -> int:
+    from .geometry import axes_for_incidence
+    from .scan.plan import estimate_cost
+    from .scan.strategy import Incidence
+    strategy = _strategy(args.strategy, args)
+    thetas = _floats(args.theta_in, "--theta-in")
+    kin = eds_kinematics()
+    plans = []
+    for k, t in enumerate(thetas):
+        rot, sw = axes_for_incidence(t, args.phi_in)
+        gen = strategy.plans(Incidence(k, t, args.phi_in, rot, sw))
+        plans.append(next(gen))  # adaptive strategies refine from data: only their first stage is known
+    total = sum(estimate_cost(p, kin).total_s for p in plans)
+    if args.output:
+        merged = plans[0]
+        for p in plans[1:]:
+            merged = merged + p
+        merged.save(args.output)
+    data = {"strategy": strategy.name, "incidences": thetas, "sweeps": sum(len(p.sweeps) for p in plans),
+            "samples": sum(s.samples for p in plans for s in p.sweeps), "rig_time_s": total,
+            "note": "adaptive strategies: first stage only" if getattr(strategy, "adaptive", False) else ""}
+    text = "\n\n".join(p.describe(kin) for p in plans) + f"\n\ntotal rig time {total:.1f} s"
+    _emit(args, data, text)
+    return 0
+
+
+def cmd_measure(args) -> int:
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from .driver.device import Device
+    from .measure import MeasureOptions, measure
+    console = _console(args)
+    thetas = _floats(args.theta_in, "--theta-in")
+    out = Path(args.output)
+    if out.exists():
+        raise UsageError(f"{out} exists; choose another name (nothing measured is overwritten)")
+    strategy = _strategy(args.strategy, args)
+    spec = _spec(args, {"sample": args.sample, "seed": args.seed})
+    if not spec.simulated and args.seed is not None:
+        raise UsageError("--seed is for the simulator (--bus sim); a real rig has no seed")
+    _banner(console, spec)
+    opts = MeasureOptions(args.sample, thetas, args.phi_in, args.rate, args.notes or "")
+    with Device(spec) as dev:
+        with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("rig time ETA"),
+                      TimeRemainingColumn(), console=console, disable=args.json) as progress:
+            path = measure(dev, out, opts, strategy, progress, say=console.print)
+        rig_s = dev.rig_time_s()
+    _emit(args, {"raw_file": path, "rig_time_s": rig_s}, f"raw data in {path} ({rig_s:.1f} s of rig time)")
+    return 0
+
+
+def cmd_reduce(args) -> int:
+    from .reduce.pipeline import reduce_run
+    from .storage.reduced import write_reduced
+    run, cal = reduce_run(args.raw)
+    write_reduced(args.output, run, cal.summary())
+    rows = []
+    for inc in run.incidences:
+        t = inc.tau
+        rows.append({"theta_in_deg": inc.theta_in_deg, "phi_in_deg": inc.phi_in_deg, "points": len(inc.brtf),
+                     "tau_dh": t.value, "sigma": t.sigma, "budget": dataclasses.asdict(t)})
+    text = "\n".join(f"theta_in {r['theta_in_deg']:5.1f}: {r['points']:7d} points, tau_dh = {r['tau_dh']:.5f} "
+                     f"+- {r['sigma']:.5f}" for r in rows)
+    _emit(args, {"reduced_file": args.output, "incidences": rows,
+                 "calibration": cal.summary()}, f"{text}\nreduced data in {args.output}")
+    return 0
+
+
+def cmd_integrate(args) -> int:
+    from . import sphere
+    from .storage.reduced import is_reduced_file, read_reduced
+    rows = []
+    for f in args.files:
+        if is_reduced_file(f):
+            incs = read_reduced(f).incidences
+        else:
+            from .export.pabopto import read_pabopto
+            incs = [read_pabopto(f)]
+        for inc in incs:
+            if inc.tau is None:
+                inc = sphere.integrate_incidence(inc)
+            t = inc.tau
+            rows.append({"file": str(f), "theta_in_deg": inc.theta_in_deg, "phi_in_deg": inc.phi_in_deg,
+                         "tau_dh": t.value, "sigma": t.sigma, "coverage": t.coverage,
+                         "budget": dataclasses.asdict(t)})
+    text = "\n".join(f"{Path(r['file']).name}: theta_in {r['theta_in_deg']:5.1f} phi_in {r['phi_in_deg']:5.1f}: "
+                     f"tau_dh = {r['tau_dh']:.5f} +- {r['sigma']:.5f} (coverage {r['coverage']:.4f})" for r in rows)
+    _emit(args, {"incidences": rows}, text)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="gonio", description=__doc__.splitlines()[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    ap.add_argument("--version", action="version", version=f"gonio {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def common(p, bus=True):
+        p.add_argument("--json", action="store_true", help="machine-readable output")
+        if bus:
+            p.add_argument("--bus", help="bus URI: sim[?k=v], socketcand://HOST:PORT, socketcan://IFACE, "
+                                         "gs_usb://[N], slcan://SERIAL (default: $GONIO_BUS, gonio.toml, sim)")
+        return p
+
+    p = common(sub.add_parser("status", help="what the controller reports"))
+    p.set_defaults(fn=cmd_status)
+    p = common(sub.add_parser("home", help="enable and home axes"))
+    p.add_argument("--axes", default="1,2,3,4")
+    p.set_defaults(fn=cmd_home)
+
+    def scan_opts(p):
+        p.add_argument("--strategy", default="uniform", help="uniform, adaptive (the 1995 scheme) or refine")
+        p.add_argument("--theta-in", required=True, help="incidence angles in degrees, e.g. 0,30,60")
+        p.add_argument("--phi-in", type=float, default=0.0, help="incidence azimuth in degrees (default 0)")
+        p.add_argument("--rate", type=int, default=2000, help="samples per second (default 2000)")
+        p.add_argument("--spacing", type=float, help="sweep spacing in degrees (uniform)")
+
+    p = common(sub.add_parser("plan", help="print and cost a plan without a rig"), bus=False)
+    scan_opts(p)
+    p.add_argument("-o", "--output", help="save the plan as JSON")
+    p.set_defaults(fn=cmd_plan)
+    p = common(sub.add_parser("measure", help="measure a sample"))
+    scan_opts(p)
+    p.add_argument("--sample", required=True, help="sample name (with --bus sim: the simulated sample)")
+    p.add_argument("--seed", type=int, help="simulator seed (with --bus sim)")
+    p.add_argument("--notes", help="operator notes stored in the file")
+    p.add_argument("-o", "--output", required=True, help="raw HDF5 file to write")
+    p.set_defaults(fn=cmd_measure)
+    p = common(sub.add_parser("reduce", help="raw file to BRTF with sigmas and tau_dh"), bus=False)
+    p.add_argument("raw")
+    p.add_argument("-o", "--output", required=True)
+    p.set_defaults(fn=cmd_reduce)
+    p = common(sub.add_parser("integrate", help="tau_dh +- sigma of reduced or pab-opto files"), bus=False)
+    p.add_argument("files", nargs="+")
+    p.set_defaults(fn=cmd_integrate)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    from .driver.bus_uri import BusUriError
+    from .driver.device import DeviceError
+    try:
+        return args.fn(args)
+    except (UsageError, BusUriError, DeviceError, ValueError, FileExistsError, FileNotFoundError, OSError) as e:
+        print(f"gonio {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

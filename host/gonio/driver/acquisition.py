@@ -1,0 +1,118 @@
+"""Sweeps, gain and shutter: acquisition as the host commands it.
+
+A sweep is one command to the controller (object 0x2140): the firmware runs up, keeps
+the samples whose latched position lies between start and end, and reports its end in
+TPDO 4 after the last stream frame.  The stream is decoded from the protocol
+description (gonio.stream); the positions of the axes that stand still are read
+before the sweep.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+from ..stream import DecodedStream, decode
+from .device import Device, DeviceError, Emergency
+
+SWEEP_DONE, SWEEP_ABORTED = 5, 6
+BUS_BITRATE = 1_000_000
+BUS_SHARE = 0.9  # of the bus the stream may take; the rest is for SDO, heartbeats, EMCY
+
+
+def worst_case_frame_bits(dlc: int) -> int:
+    """Longest classic CAN data frame with dlc bytes (maximal stuffing), intermission included."""
+    stuffable = 34 + 8 * dlc
+    return stuffable + (stuffable - 1) // 4 + 13
+
+
+def max_sample_rate_hz(device: Device) -> int:
+    bits = sum(worst_case_frame_bits(fl.length) for fl in device.layout.frames)
+    return int(BUS_SHARE * BUS_BITRATE / bits)
+
+
+@dataclasses.dataclass
+class SweepResult:
+    axis: int
+    start: int          # increments
+    end: int
+    velocity: int       # increments/s
+    rate_hz: int
+    counter: int
+    kept: int           # samples the firmware kept in the sweep window
+    positions: dict     # axis -> increments before the sweep
+    stream: DecodedStream
+    period_us: int
+    rig_time_s: tuple[float, float]
+    emergencies: list[Emergency]
+
+    @property
+    def missing(self) -> int:
+        """Samples the firmware kept that did not arrive whole."""
+        return self.kept - len(self.stream)
+
+
+def set_sample_rate(device: Device, rate_hz: int) -> int:
+    limit = max_sample_rate_hz(device)
+    if not 1 <= rate_hz <= limit:
+        raise DeviceError(f"sample rate {rate_hz} Hz: the stream of {len(device.layout.frames)} frames per sample "
+                          f"fits the 1 Mbit/s bus only up to {limit} Hz (worst-case stuffing, {BUS_SHARE:.0%} of it)")
+    if device.read(0x2100, 1) != rate_hz:
+        device.write(0x2100, 1, rate_hz)
+    return device.read(0x2100, 8)
+
+
+def set_gain(device: Device, stage: int | None) -> None:
+    """stage None: auto-ranging; 0..7: that stage fixed."""
+    if stage is None:
+        device.write(0x2120, 1, 0)
+        return
+    if not 0 <= stage <= 7:
+        raise DeviceError(f"gain stage {stage}: expected 0..7 (1e3..1e10 V/A) or auto")
+    device.write(0x2120, 2, stage)
+    device.write(0x2120, 1, 1)
+
+
+def set_shutter(device: Device, open_: bool) -> None:
+    if open_ and not device.read(0x2131, 1):
+        raise DeviceError("the shutter cannot open: the safety interlock is open")
+    device.write(0x2130, 1, 1 if open_ else 0)
+
+
+def run_sweep(device: Device, axis: int, start: int, end: int, velocity: int, rate_hz: int,
+              timeout_s: float | None = None) -> SweepResult:
+    """One sweep of `axis` from `start` to `end` increments at `velocity` increments/s."""
+    if start == end:
+        raise DeviceError(f"sweep of axis {axis}: start and end are both {start}")
+    period_us = set_sample_rate(device, rate_hz)
+    L = device.listener
+    positions = {n: device.read(0x6064 + 0x800 * (n - 1)) for n in (1, 2, 3, 4)}
+    s = 0x2140
+    for sub, v in ((1, axis), (2, start), (3, end), (4, velocity)):
+        device.write(s, sub, v)
+    counter = device.read(s, 7)
+    with L.cond:
+        L.collecting = {c: [] for c in device.layout.cob_ids}
+        first_state = len(L.sweep_states)
+        first_emcy = len(L.emergencies)
+    t0 = device.rig_time_s()
+    duration = abs(end - start) / velocity
+    try:
+        device.write(s, 5, 1)
+        want = (counter + 1) & 0xFFFF
+
+        def ended():
+            for st in L.sweep_states[first_state:]:
+                if st[1] == want and st[0] in (SWEEP_DONE, SWEEP_ABORTED):
+                    return st
+            return None
+        state, _, kept = L.wait(ended, timeout_s or (30.0 + 3.0 * duration),
+                                f"the end of sweep {want} of axis {axis}")
+    finally:
+        with L.cond:
+            frames, L.collecting = L.collecting, None
+    emergencies = device.check_faults(first_emcy)
+    if state == SWEEP_ABORTED:
+        raise DeviceError(f"sweep {want} of axis {axis} was aborted by the controller"
+                          + (f" ({'; '.join(e.describe() for e in emergencies)})" if emergencies else ""))
+    stream = decode(device.layout, frames, period_us=period_us)
+    return SweepResult(axis, start, end, velocity, rate_hz, want, kept, positions, stream, period_us,
+                       (t0, device.rig_time_s()), emergencies)

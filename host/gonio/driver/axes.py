@@ -1,0 +1,153 @@
+"""Four-axis CiA 402 control, alongside canopen's single-axis BaseNode402.
+
+Every command is given at rest and every wait is on TPDO 3 (the statuswords on
+change), never on polling in the middle of a motion, so a simulated rig gives the same
+result whatever the machine's speed.  The profile-position handshake drops bit 4 before
+it raises it; the motion has ended when the statusword shows set-point acknowledge and
+target reached together.
+"""
+from __future__ import annotations
+
+import dataclasses
+from fractions import Fraction
+
+from .device import Device, DeviceError
+
+AXIS_NAMES = {1: "sample rotation", 2: "sample swivel", 3: "detector azimuth", 4: "detector elevation"}
+MODE_PP, MODE_PV, MODE_HM = 1, 3, 6
+
+
+@dataclasses.dataclass(frozen=True)
+class Kinematics:
+    """What the planner needs to cost a motion of one axis, in degrees."""
+
+    increments_per_degree: Fraction
+    max_velocity_deg_s: float
+    acceleration_deg_s2: float
+    deceleration_deg_s2: float
+    limits_deg: tuple[float, float] | None
+
+    def move_time_s(self, distance_deg: float, velocity_deg_s: float | None = None) -> float:
+        """Trapezoidal (or triangular) move time."""
+        d = abs(distance_deg)
+        if d == 0:
+            return 0.0
+        v = min(velocity_deg_s or self.max_velocity_deg_s, self.max_velocity_deg_s)
+        a, b = self.acceleration_deg_s2, self.deceleration_deg_s2
+        d_ramps = v * v / (2 * a) + v * v / (2 * b)
+        if d >= d_ramps:
+            return v / a + v / b + (d - d_ramps) / v
+        vp = (2 * d * a * b / (a + b)) ** 0.5
+        return vp / a + vp / b
+
+
+class Axis:
+    def __init__(self, device: Device, n: int):
+        self.dev, self.n = device, n
+        self.name = AXIS_NAMES[n]
+        self.base = 0x800 * (n - 1)
+        self.scale = device.scales[n]
+
+    def obj(self, local: int) -> int:
+        return local + self.base
+
+    # -- units ---------------------------------------------------------------------------
+    def to_increments(self, deg: float) -> int:
+        return round(Fraction(deg).limit_denominator(10**9) * self.scale)
+
+    def to_degrees(self, inc) -> float:
+        return float(inc) / float(self.scale)
+
+    def kinematics(self) -> Kinematics:
+        r = self.dev.read
+        lo, hi = r(self.obj(0x607D), 1), r(self.obj(0x607D), 2)
+        f = float(self.scale)
+        return Kinematics(self.scale, r(self.obj(0x607F)) / f, r(self.obj(0x6083)) / f, r(self.obj(0x6084)) / f,
+                          (lo / f, hi / f) if lo < hi else None)
+
+    # -- state ----------------------------------------------------------------------------
+    def statusword(self) -> int:
+        return self.dev.read(self.obj(0x6041))
+
+    def position(self) -> int:
+        return self.dev.read(self.obj(0x6064))
+
+    def position_deg(self) -> float:
+        return self.to_degrees(self.position())
+
+    def homed(self) -> bool:
+        return bool(self.statusword() & 0x4000)
+
+    def _history_len(self) -> int:
+        with self.dev.listener.cond:
+            return len(self.dev.listener.statuswords)
+
+    def _wait_sw(self, start: int, mask: int, value: int, timeout_s: float, what: str) -> int:
+        L = self.dev.listener
+
+        def seen():
+            for sw in L.statuswords[start:]:
+                if sw[self.n - 1] & mask == value:
+                    return sw[self.n - 1] | 0x10000  # non-zero even for a zero statusword
+            return 0
+        return L.wait(seen, timeout_s, f"axis {self.n} ({self.name}) {what}") & 0xFFFF
+
+    # -- commands -----------------------------------------------------------------------------
+    def enable(self) -> None:
+        sw = self.statusword()
+        if sw & 0x4F == 0x08:
+            raise DeviceError(f"axis {self.n} ({self.name}) is in FAULT (error 0x{self.dev.read(self.obj(0x603F)):04X}); "
+                              f"reset the fault first")
+        if sw & 0x6F == 0x27:
+            return
+        for cw in (0x06, 0x07, 0x0F):  # shutdown, switch on, enable operation
+            self.dev.write(self.obj(0x6040), 0, cw)
+        sw = self.statusword()
+        if sw & 0x6F != 0x27:
+            raise DeviceError(f"axis {self.n} ({self.name}) did not reach OPERATION ENABLED (statusword 0x{sw:04X})")
+
+    def fault_reset(self) -> None:
+        self.dev.write(self.obj(0x6040), 0, 0x00)
+        self.dev.write(self.obj(0x6040), 0, 0x80)
+        if self.statusword() & 0x4F == 0x08:
+            raise DeviceError(f"axis {self.n} ({self.name}) stays in FAULT after a fault reset")
+
+    def set_mode(self, mode: int) -> None:
+        if self.dev.read(self.obj(0x6061)) != mode:
+            self.dev.write(self.obj(0x6060), 0, mode)
+
+    def home(self, method: int | None = None, timeout_s: float = 120.0) -> int:
+        """Homes the axis (method from 0x6098 unless given); returns the position after it."""
+        if method is not None:
+            self.dev.write(self.obj(0x6098), 0, method)
+        self.set_mode(MODE_HM)
+        self.dev.write(self.obj(0x6040), 0, 0x0F)
+        start = self._history_len()
+        self.dev.write(self.obj(0x6040), 0, 0x1F)
+        sw = self._wait_sw(start, 0x3400, 0x1400, timeout_s, "homing attained")
+        self.set_mode(MODE_PP)
+        if not sw & 0x1000:
+            raise DeviceError(f"axis {self.n} ({self.name}) homing failed (statusword 0x{sw:04X})")
+        return self.position()
+
+    def move_to(self, target: int, timeout_s: float = 120.0) -> int:
+        """Profile-position move to `target` increments; returns the position actual."""
+        self.set_mode(MODE_PP)
+        self.dev.write(self.obj(0x607A), 0, int(target))
+        self.dev.write(self.obj(0x6040), 0, 0x0F)
+        start = self._history_len()
+        self.dev.write(self.obj(0x6040), 0, 0x1F)
+        self._wait_sw(start, 0x1400, 0x1400, timeout_s, f"the end of the move to {target}")
+        pos = self.position()
+        lo, hi = self.dev.read(self.obj(0x607D), 1), self.dev.read(self.obj(0x607D), 2)
+        if pos != target and not (lo < hi and not lo <= target <= hi):
+            raise DeviceError(f"axis {self.n} ({self.name}) stopped at {pos}, not at its target {target} "
+                              f"(statusword 0x{self.statusword():04X})")
+        return pos
+
+    def move_to_deg(self, deg: float, timeout_s: float = 120.0) -> float:
+        return self.to_degrees(self.move_to(self.to_increments(deg), timeout_s))
+
+
+def all_axes(device: Device) -> dict[int, Axis]:
+    return {n: Axis(device, n) for n in (1, 2, 3, 4)}

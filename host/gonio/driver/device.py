@@ -1,0 +1,304 @@
+"""The controller as the host sees it: connection, identity and dictionary check, NMT,
+heartbeats both ways, emergencies, and the listener that records what the device
+sends so that nothing ever waits by polling in the middle of a motion.
+
+Threading: python-can's notifier thread runs RigListener.on_message_received; it only
+records and notifies.  Every SDO request is made from the caller's thread (an SDO
+call from the notifier thread would deadlock, REFERENCE.md 6).
+"""
+from __future__ import annotations
+
+import configparser
+import dataclasses
+import hashlib
+import struct
+import threading
+import time
+import zlib
+from fractions import Fraction
+
+import can
+import canopen
+
+from ..protocol_files import EDS_PATH
+from ..stream import StreamLayout
+from .bus_uri import BusSpec
+
+NODE_ID = 0x10
+HOST_ID = 0x01
+
+# EMCY codes (docs/protocol.md)
+EMCY_NAMES = {0x0000: "error reset", 0x8110: "CAN receive overrun", 0x8120: "CAN error passive",
+              0x8130: "host heartbeat lost", 0x8140: "recovered from bus-off", 0x8210: "RPDO too short",
+              0x9000: "safety interlock open", 0xFF30: "samples lost (FIFO full)"}
+for _n in range(4):
+    EMCY_NAMES[0xFF10 + _n] = f"limit switch of axis {_n + 1}"
+    EMCY_NAMES[0xFF20 + _n] = f"homing of axis {_n + 1} failed"
+FATAL_EMCY = {0x8130, 0x9000} | {0xFF10 + n for n in range(4)} | {0xFF20 + n for n in range(4)}
+
+
+class DeviceError(RuntimeError):
+    """The controller did something the measurement cannot continue from, or is not the
+    device (or dictionary) this host was built for."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Emergency:
+    code: int
+    register: int
+    info: bytes
+    timestamp: float
+
+    def describe(self) -> str:
+        return f"EMCY 0x{self.code:04X} ({EMCY_NAMES.get(self.code, 'unknown')}), error register 0x{self.register:02X}"
+
+
+class RigListener(can.Listener):
+    """Records statuswords (TPDO 3), sweep states (TPDO 4), the stream, heartbeats and
+    EMCYs of one node.  Runs in the notifier thread: records and notifies only."""
+
+    def __init__(self, node_id: int, stream_cobs: tuple[int, ...]):
+        self.node_id = node_id
+        self.cond = threading.Condition()
+        self.statuswords: list[tuple[int, int, int, int]] = []
+        self.sweep_states: list[tuple[int, int, int]] = []  # (state, counter, samples)
+        self.stream_cobs = stream_cobs
+        self.collecting: dict[int, list[bytes]] | None = None
+        self.emergencies: list[Emergency] = []
+        self.last_heartbeat: tuple[float, int] | None = None  # (timestamp, state)
+        self.boot_ups: list[float] = []
+        self.last_timestamp = 0.0
+
+    def on_message_received(self, msg: can.Message) -> None:
+        cid, data = msg.arbitration_id, bytes(msg.data)
+        with self.cond:
+            self.last_timestamp = max(self.last_timestamp, msg.timestamp)
+            if cid in self.stream_cobs:
+                if self.collecting is not None:
+                    self.collecting[cid].append(data)
+                return
+            n = self.node_id
+            if cid == 0x380 + n and len(data) == 8:
+                self.statuswords.append(struct.unpack("<4H", data))
+            elif cid == 0x480 + n and len(data) == 7:
+                self.sweep_states.append((data[0], data[1] | data[2] << 8, struct.unpack_from("<I", data, 3)[0]))
+            elif cid == 0x700 + n and len(data) == 1:
+                self.last_heartbeat = (msg.timestamp, data[0])
+                if data[0] == 0:
+                    self.boot_ups.append(msg.timestamp)
+            elif cid == 0x080 + n and len(data) == 8:
+                code = data[0] | data[1] << 8
+                self.emergencies.append(Emergency(code, data[2], data[3:8], msg.timestamp))
+            else:
+                return
+            self.cond.notify_all()
+
+    def wait(self, predicate, timeout_s: float, what: str):
+        """Waits (wall clock) until predicate() is true under the lock; returns its value."""
+        end = time.monotonic() + timeout_s
+        with self.cond:
+            while True:
+                v = predicate()
+                if v:
+                    return v
+                left = end - time.monotonic()
+                if left <= 0:
+                    raise DeviceError(f"timed out after {timeout_s:.1f} s waiting for {what}")
+                self.cond.wait(left)
+
+
+@dataclasses.dataclass(frozen=True)
+class Identity:
+    name: str
+    software_version: str
+    hardware_version: str
+    vendor_id: int
+    product_code: int
+    revision: int
+    serial: int
+    dictionary_version: int
+    dictionary_digest: bytes
+
+    def describe(self) -> str:
+        v = self.dictionary_version
+        return (f"{self.name} {self.software_version} ({self.hardware_version}), product 0x{self.product_code:08X} "
+                f"rev 0x{self.revision:08X} serial {self.serial}, dictionary {v >> 16}.{v & 0xFFFF} "
+                f"sha256 {self.dictionary_digest.hex()[:12]}")
+
+
+def _eds_version(path) -> int:
+    cp = configparser.RawConfigParser()
+    cp.optionxform = str
+    cp.read(path)
+    return (int(cp.get("FileInfo", "FileVersion"), 0) << 16) | int(cp.get("FileInfo", "FileRevision"), 0)
+
+
+def dictionary_differences(local: bytes, remote: bytes, limit: int = 12) -> list[str]:
+    """Objects whose declaration differs between two EDS texts (index, type, access, default)."""
+    def entries(text: bytes) -> dict[str, tuple]:
+        cp = configparser.RawConfigParser(inline_comment_prefixes=(";",))
+        cp.optionxform = str
+        cp.read_string(text.decode("ascii", errors="replace"))
+        out = {}
+        for sec in cp.sections():
+            if sec[:4].isalnum() and (len(sec) == 4 or "sub" in sec.lower()):
+                g = lambda k: cp.get(sec, k, fallback=None)  # noqa: E731
+                out[sec] = (g("ParameterName"), g("DataType"), g("AccessType"), g("DefaultValue"),
+                            g("LowLimit"), g("HighLimit"), g("PDOMapping"))
+        return out
+    a, b = entries(local), entries(remote)
+    diffs = []
+    for k in sorted(set(a) | set(b)):
+        if a.get(k) != b.get(k):
+            diffs.append(f"[{k}] host: {a.get(k)} device: {b.get(k)}")
+    if len(diffs) > limit:
+        diffs = diffs[:limit] + [f"... {len(diffs) - limit} more"]
+    return diffs
+
+
+class Device:
+    """One controller on one bus."""
+
+    def __init__(self, spec: BusSpec, node_id: int = NODE_ID, host_id: int = HOST_ID,
+                 heartbeat_s: float = 0.1, consumer_timeout_s: float = 0.5, eds_path=EDS_PATH):
+        self.spec, self.node_id, self.host_id = spec, node_id, host_id
+        self.heartbeat_s, self.consumer_timeout_s = heartbeat_s, consumer_timeout_s
+        self.eds_path = eds_path
+        self.layout = StreamLayout.from_files(node_id, eds_path)
+        self.listener = RigListener(node_id, self.layout.cob_ids)
+        self.network: canopen.Network | None = None
+        self.node: canopen.RemoteNode | None = None
+        self.identity: Identity | None = None
+        self._hb_task = None
+        self.scales: dict[int, Fraction] = {}
+
+    # -- connection ---------------------------------------------------------------------
+    def connect(self, start: bool = True) -> Identity:
+        try:
+            bus = can.Bus(**self.spec.kwargs)
+        except (can.CanError, OSError, ValueError) as e:
+            raise DeviceError(f"cannot open the bus {self.spec.describe()}: {e}") from e
+        net = canopen.Network(bus)
+        net.listeners.append(self.listener)
+        net.connect()
+        self.network = net
+        self.node = canopen.RemoteNode(self.node_id, str(self.eds_path))
+        net.add_node(self.node)
+        self._wait_alive()
+        self.identity = self._check_identity()
+        self.scales = {n: Fraction(self.read(0x2010 + n - 1, 1), self.read(0x2010 + n - 1, 2)) for n in (1, 2, 3, 4)}
+        if start:
+            self.start()
+        return self.identity
+
+    def _wait_alive(self) -> None:
+        """A master speaks once the node has booted: wait for its boot-up or heartbeat."""
+        try:
+            self.listener.wait(lambda: self.listener.last_heartbeat, 1.6, "the node's boot-up or heartbeat")
+        except DeviceError:
+            try:  # heartbeat may be disabled: an SDO answer proves the node is there
+                self.node.sdo.upload(0x1000, 0)
+            except canopen.SdoCommunicationError as e:
+                raise DeviceError(f"no CANopen node 0x{self.node_id:02X} answers on {self.spec.describe()}") from e
+
+    def _check_identity(self) -> Identity:
+        r = self.read_bytes
+        ident = Identity(r(0x1008, 0).decode(errors="replace"), r(0x100A, 0).decode(errors="replace"),
+                         r(0x1009, 0).decode(errors="replace"), self.read(0x1018, 1), self.read(0x1018, 2),
+                         self.read(0x1018, 3), self.read(0x1018, 4), self.read(0x2000, 1), r(0x2001, 0))
+        eds = self.eds_path.read_bytes()
+        local_digest, local_version = hashlib.sha256(eds).digest(), _eds_version(self.eds_path)
+        info = self.node.object_dictionary.device_information
+        if ident.product_code != info.product_number:
+            raise DeviceError(f"node 0x{self.node_id:02X} is product 0x{ident.product_code:08X}, not the "
+                              f"goniophotometer controller 0x{info.product_number:08X} of {self.eds_path.name}")
+        if ident.dictionary_digest != local_digest:
+            diffs = []
+            try:
+                with self.node.sdo.open(0x1021, 0, "rb", block_transfer=True) as f:
+                    diffs = dictionary_differences(eds, zlib.decompress(f.read()))
+            except (canopen.SdoAbortedError, canopen.SdoCommunicationError, zlib.error):
+                pass
+            v = ident.dictionary_version
+            raise DeviceError(
+                f"the device's dictionary {v >> 16}.{v & 0xFFFF} (sha256 {ident.dictionary_digest.hex()[:16]}) "
+                f"differs from the host's {self.eds_path} {local_version >> 16}.{local_version & 0xFFFF} "
+                f"(sha256 {local_digest.hex()[:16]})" + ("; differences:\n  " + "\n  ".join(diffs) if diffs else ""))
+        return ident
+
+    def start(self) -> None:
+        """Host heartbeat, device consumer, statusword PDO, NMT start."""
+        self._hb_task = self.network.send_periodic(0x700 + self.host_id, [0x05], self.heartbeat_s)
+        self.write(0x1016, 1, (self.host_id << 16) | round(self.consumer_timeout_s * 1000))
+        self.write(0x1802, 1, 0x380 + self.node_id)   # statuswords on change (disabled by default)
+        self.node.nmt.state = "OPERATIONAL"
+
+    def close(self) -> None:
+        if self.network is None:
+            return
+        try:
+            if self._hb_task is not None:
+                self._hb_task.stop()
+            try:
+                self.write(0x1016, 1, 0)  # the host leaves: no heartbeat to expect
+                self.node.nmt.state = "PRE-OPERATIONAL"
+            except (canopen.SdoCommunicationError, canopen.SdoAbortedError, DeviceError):
+                pass
+        finally:
+            self.network.disconnect()
+            self.network = None
+
+    def __enter__(self):
+        self.connect()
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- SDO -----------------------------------------------------------------------------
+    def read_bytes(self, index: int, sub: int) -> bytes:
+        try:
+            return self.node.sdo.upload(index, sub)
+        except canopen.SdoAbortedError as e:
+            raise DeviceError(f"reading 0x{index:04X}:{sub:02X} aborted with 0x{e.code:08X}") from e
+        except canopen.SdoCommunicationError as e:
+            raise DeviceError(f"no SDO answer reading 0x{index:04X}:{sub:02X}: {e}") from e
+
+    def read(self, index: int, sub: int = 0) -> int | float:
+        var = self._var(index, sub)
+        return var.decode_raw(self.read_bytes(index, sub))
+
+    def write(self, index: int, sub: int, value) -> None:
+        var = self._var(index, sub)
+        try:
+            self.node.sdo.download(index, sub, var.encode_raw(value))
+        except canopen.SdoAbortedError as e:
+            raise DeviceError(f"writing {value!r} to 0x{index:04X}:{sub:02X} ({var.name}) aborted with "
+                              f"0x{e.code:08X}: {e}") from e
+        except canopen.SdoCommunicationError as e:
+            raise DeviceError(f"no SDO answer writing 0x{index:04X}:{sub:02X}: {e}") from e
+
+    def _var(self, index: int, sub: int):
+        obj = self.node.object_dictionary[index]
+        return obj if sub == 0 and not hasattr(obj, "subindices") else obj[sub]
+
+    # -- state from the listener ------------------------------------------------------------
+    def check_faults(self, since: int = 0) -> list[Emergency]:
+        """Emergencies since index `since`; raises DeviceError on one the run cannot go on from."""
+        with self.listener.cond:
+            new = list(self.listener.emergencies[since:])
+        for e in new:
+            if e.code in FATAL_EMCY:
+                raise DeviceError(f"the controller reported {e.describe()}")
+        return new
+
+    @property
+    def simulated_rig(self):
+        """The simulator's rig object when the bus is the in-process simulator, else None
+        (the host never imports gonio_sim; it only looks for what the bus offers)."""
+        return getattr(self.network.bus, "rig", None) if self.network else None
+
+    def rig_time_s(self) -> float:
+        """Rig time so far: the time stamp of the newest frame (virtual time on a simulator)."""
+        with self.listener.cond:
+            return self.listener.last_timestamp

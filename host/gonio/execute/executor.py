@@ -1,0 +1,71 @@
+"""The executor: runs the sweeps of a plan on the device, one by one, storing each in
+the raw file as soon as it completes, with a progress bar whose ETA is the plan's
+rig-time cost.  It never plans: strategies hand it plans (gonio.scan)."""
+from __future__ import annotations
+
+import time
+
+from ..driver.acquisition import run_sweep, set_gain, set_shutter
+from ..driver.axes import all_axes
+from ..driver.device import Device, DeviceError
+from ..scan.plan import Plan, Sweep, estimate_cost
+from ..storage.raw import RawWriter
+
+
+class Executor:
+    def __init__(self, device: Device, writer: RawWriter, progress=None):
+        self.dev, self.writer = device, writer
+        self.axes = all_axes(device)
+        self.kinematics = {n: a.kinematics() for n, a in self.axes.items()}
+        self.progress = progress   # a rich Progress (or None for silence)
+        self.executed: list[Sweep] = []
+        self._gain = "unset"
+        self._shutter = None
+
+    def positions_deg(self) -> dict[int, float]:
+        return {n: a.position_deg() for n, a in self.axes.items()}
+
+    def _prepare(self, s: Sweep) -> None:
+        if self._shutter != s.shutter_open:
+            set_shutter(self.dev, s.shutter_open)
+            self._shutter = s.shutter_open
+        if self._gain != s.gain_stage:
+            set_gain(self.dev, s.gain_stage)
+            self._gain = s.gain_stage
+        for axis, deg in s.fixed_deg:  # the standing axes, in the plan's order
+            a = self.axes[axis]
+            target = a.to_increments(deg)
+            if a.position() != target:
+                a.move_to(target)
+
+    def run(self, plan: Plan, group_of=lambda s: s.kind) -> list[str]:
+        """Runs every sweep; returns the raw-file groups written, in order."""
+        cost = estimate_cost(plan, self.kinematics, self.positions_deg())
+        task = None
+        if self.progress is not None:
+            task = self.progress.add_task(f"{plan.strategy or 'plan'}: {len(plan.sweeps)} sweeps",
+                                          total=max(cost.total_s, 1e-9))
+        written = []
+        for i, s in enumerate(plan.sweeps):
+            self._prepare(s)
+            a = self.axes[s.axis]
+            start, end = a.to_increments(s.start_deg), a.to_increments(s.end_deg)
+            velocity = max(1, round(s.velocity_deg_s * float(a.scale)))
+            t0 = time.monotonic()
+            try:
+                result = run_sweep(self.dev, s.axis, start, end, velocity, s.rate_hz)
+            except DeviceError as e:
+                self.writer.add_event({"sweep": i, "error": str(e), "rig_time_s": self.dev.rig_time_s()})
+                raise
+            group = group_of(s)
+            written.append(self.writer.add_sweep(group, s.to_dict(), result))
+            for e in result.emergencies:
+                self.writer.add_event({"sweep": i, "emcy": e.describe(), "rig_time_s": e.timestamp})
+            if result.missing:
+                self.writer.add_event({"sweep": i, "warning": f"{result.missing} samples of {result.kept} missing"})
+            self.executed.append(s)
+            if task is not None:
+                self.progress.update(task, advance=cost.per_sweep_s[i],
+                                     description=f"{plan.strategy or 'plan'}: sweep {i + 1}/{len(plan.sweeps)} "
+                                                 f"({time.monotonic() - t0:.2f} s wall)")
+        return written

@@ -1,0 +1,168 @@
+"""A measurement from start to raw file (DESIGN.md 5):
+
+connect and check -> enable and home the axes -> dark (shutter closed, every stage,
+two detector positions) -> reference beam with the holder empty (find, raster, lag
+calibration) -> the sample in -> per incidence: turn the sample, run the strategy's
+plans -> a closing reference (lamp check) -> done.  Every sweep is in the raw file as
+soon as it completes; an interrupted run keeps what it measured.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+
+from . import __version__
+from .driver.acquisition import max_sample_rate_hz, set_shutter
+from .driver.axes import all_axes
+from .driver.device import Device, DeviceError
+from .execute import Executor
+from .geometry import axes_for_incidence
+from .reduce.dark import dark_from_sweeps
+from .reduce.electronics import Electronics
+from .reduce.pipeline import Calibration, quick_look
+from .reduce.reference import beam_center, reference_from_raster
+from .reduce.samples import sweep_samples
+from .scan.plan import Plan
+from .scan.standard import dark_plan, lag_calibration_plan, reference_finder_plan, reference_plan
+from .scan.strategy import Incidence, Strategy
+from .storage.raw import RawRun, RawWriter
+
+
+class Operator:
+    """The person at the rig.  On a simulated rig the simulator's operator does the same
+    (the host never imports the simulator: it uses what the bus offers)."""
+
+    def __init__(self, device: Device, say=print, ask=input):
+        rig = device.simulated_rig
+        self.hands = getattr(rig, "operator", None) if rig is not None else None
+        self.say, self.ask = say, ask
+
+    def remove_sample(self) -> None:
+        if self.hands is not None:
+            self.hands.remove_sample()
+            self.say("operator (simulated): sample holder emptied")
+        else:
+            self.ask("Remove the sample (empty holder) and press Enter ")
+
+    def insert_sample(self, name: str) -> None:
+        if self.hands is not None:
+            self.hands.insert_sample()
+            self.say(f"operator (simulated): sample '{name}' inserted")
+        else:
+            self.ask(f"Insert the sample '{name}' and press Enter ")
+
+
+@dataclasses.dataclass
+class MeasureOptions:
+    sample_name: str
+    theta_in_deg: list[float]
+    phi_in_deg: float = 0.0
+    rate_hz: int = 2000
+    notes: str = ""
+    closing_reference: bool = True
+    lag_calibration: bool = True
+
+
+def device_metadata(dev: Device) -> dict:
+    ident = dev.identity
+    return {
+        "identity": dataclasses.asdict(ident) | {"dictionary_digest": ident.dictionary_digest.hex()},
+        "eds_sha256": ident.dictionary_digest.hex(),
+        "eds_version": ident.dictionary_version,
+        "node_id": dev.node_id,
+        "bus": dev.spec.uri,
+        "rig": "simulated" if dev.spec.simulated else "hardware",
+        "host_version": __version__,
+        "scales": {n: [s.numerator, s.denominator] for n, s in dev.scales.items()},
+        "electronics": {"transimpedance_v_a": [dev.read(0x2121, k) for k in range(1, 9)],
+                        "time_constant_us": [dev.read(0x2122, k) for k in range(1, 9)],
+                        "settling_time_us": [dev.read(0x2123, k) for k in range(1, 9)],
+                        "adc_full_scale_v": dev.read(0x2124, 0)},
+    }
+
+
+def _calibrate_live(run: RawRun) -> Calibration:
+    from .reduce.pipeline import calibrate
+    return calibrate(run)
+
+
+def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, progress=None, say=print,
+            operator: Operator | None = None) -> str:
+    """Runs a whole measurement on a connected device; returns the raw file's path."""
+    if options.rate_hz > max_sample_rate_hz(dev):
+        raise DeviceError(f"sample rate {options.rate_hz} Hz is more than the bus carries "
+                          f"({max_sample_rate_hz(dev)} Hz)")
+    for t in options.theta_in_deg:
+        axes_for_incidence(t, options.phi_in_deg)  # bad incidences fail before anything moves
+    operator = operator or Operator(dev, say)
+    axes = all_axes(dev)
+    meta = device_metadata(dev) | {"sample_name": options.sample_name, "operator_notes": options.notes,
+                                   "strategy": strategy.name, "theta_in_deg": options.theta_in_deg,
+                                   "phi_in_deg": options.phi_in_deg, "rate_hz": options.rate_hz}
+    writer = RawWriter(out_path, meta)
+    try:
+        ex = Executor(dev, writer, progress)
+        writer.set_attrs(None, kinematics={n: dataclasses.asdict(k) | {"increments_per_degree": str(
+            k.increments_per_degree)} for n, k in ex.kinematics.items()})
+        for n, a in axes.items():
+            a.enable()
+            say(f"axis {n} ({a.name}) homed at {a.to_degrees(a.home()):.4f} deg")
+
+        say("dark: shutter closed, 8 gain stages at 2 detector positions")
+        ex.run(dark_plan(options.rate_hz))
+
+        operator.remove_sample()
+        say("reference beam: finding it, then a raster over it")
+        ex.run(reference_finder_plan(options.rate_hz))
+        writer.f.flush()
+        with RawRun(out_path) as run:  # a second reader of the flushed file
+            electronics = Electronics.from_metadata(run.attr("electronics"))
+            scales = {n: float(s) for n, s in dev.scales.items()}
+            dark = dark_from_sweeps(run.sweeps("dark"))
+            finder = [sweep_samples(g, electronics, dark, scales, None) for g in run.sweeps("reference")]
+        caz, cel, peak = beam_center(finder)
+        say(f"beam found at azimuth {caz:.3f}, elevation {cel:.3f} deg, peak {peak:.3e} A")
+        ex.run(reference_plan(caz, cel, options.rate_hz))
+        if options.lag_calibration:
+            ex.run(lag_calibration_plan(caz, cel, rate_hz=options.rate_hz))
+        with RawRun(out_path) as run:
+            cal = _calibrate_live(run)
+        writer.set_attrs("reference", **{"summary": cal.summary()})
+        say(f"reference: Sigma = {cal.reference.sigma_a_sr:.4e} A sr (+- {100 * cal.reference.sigma_rel_uncertainty:.3f} %),"
+            f" detector offsets az {cal.offsets.azimuth_deg:+.4f} el {cal.offsets.elevation_deg:+.4f} deg")
+        for c in cal.lag_checks:
+            say(f"  registration at {c.velocity_deg_s:g} deg/s: up-down {c.offset_raw_deg * 1e3:+.2f} mdeg raw, "
+                f"{c.offset_deg * 1e3:+.2f} mdeg compensated (stages {list(c.stages)})")
+
+        operator.insert_sample(options.sample_name)
+        for k, theta in enumerate(options.theta_in_deg):
+            rot, swivel = axes_for_incidence(theta, options.phi_in_deg)
+            inc = Incidence(k, theta, options.phi_in_deg, rot, swivel)
+            group = writer.incidence_group(k)
+            writer.set_attrs(group, theta_in_deg=theta, phi_in_deg=options.phi_in_deg, rotation_deg=rot,
+                             swivel_deg=swivel)
+            say(f"incidence {k}: theta_in {theta:g} deg, phi_in {options.phi_in_deg:g} deg "
+                f"(rotation {rot:g}, swivel {swivel:g})")
+            gen = strategy.plans(inc)
+            plan = next(gen)
+            while plan is not None:
+                ex.run(plan, group_of=lambda s, g=group: g)
+                with RawRun(out_path) as run:
+                    look = quick_look(run, cal, group)
+                try:
+                    plan = gen.send(look)
+                except StopIteration:
+                    plan = None
+
+        if options.closing_reference:
+            operator.remove_sample()
+            closing = reference_plan(caz, cel, options.rate_hz, spacing_deg=0.2)
+            closing.sweeps = [dataclasses.replace(s, tag="closing:" + s.tag) for s in closing.sweeps]
+            ex.run(closing)
+        executed = Plan(ex.executed, [(t, options.phi_in_deg) for t in options.theta_in_deg], strategy.name)
+        writer.set_attrs(None, plan=json.loads(executed.to_json()), rig_time_s=dev.rig_time_s())
+        set_shutter(dev, False)
+        say(f"done: {len(ex.executed)} sweeps, {dev.rig_time_s():.1f} s of rig time")
+    finally:
+        writer.close()
+    return str(out_path)

@@ -1,0 +1,24 @@
+"""Counts to amperes through the amplifier stage each sample was converted at."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+ADC_COUNTS = 2**23
+
+
+@dataclasses.dataclass(frozen=True)
+class Electronics:
+    transimpedance_v_a: np.ndarray   # (8,) per stage, from the device (0x2121)
+    time_constant_s: np.ndarray      # (8,) first-order lag per stage (0x2122)
+    adc_full_scale_v: float          # (0x2124)
+
+    @classmethod
+    def from_metadata(cls, meta: dict) -> "Electronics":
+        return cls(np.asarray(meta["transimpedance_v_a"], float), np.asarray(meta["time_constant_us"], float) * 1e-6,
+                   float(meta["adc_full_scale_v"]))
+
+    def amperes(self, counts, stage) -> np.ndarray:
+        stage = np.asarray(stage, dtype=np.intp)
+        return np.asarray(counts, float) * (self.adc_full_scale_v / ADC_COUNTS) / self.transimpedance_v_a[stage]

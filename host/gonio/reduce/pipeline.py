@@ -1,0 +1,144 @@
+"""The whole reduction of a raw file, and the quick look the adaptive strategies use
+while a run is going on."""
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+
+from .. import sphere
+from ..geometry import DetectorOffsets, exit_direction, theta_phi_deg
+from ..reduced import IncidenceBRTF, ReducedRun
+from ..scan.strategy import Look
+from ..storage.raw import RawRun
+from .dark import Dark, dark_from_sweeps
+from .electronics import Electronics
+from .lag import LagCheck, lag_check
+from .noise import proportional_noise
+from .reference import ReferenceBeam, reference_from_raster
+from .samples import SweepSamples, sweep_samples
+
+GRAZING_COS = 1e-3  # below this |cos theta_out| a BRTF value is not defined by eq. 3.3
+
+
+@dataclasses.dataclass
+class Calibration:
+    electronics: Electronics
+    dark: Dark
+    reference: ReferenceBeam
+    offsets: DetectorOffsets
+    scales: dict
+    lag_checks: list[LagCheck] = dataclasses.field(default_factory=list)
+    proportional_noise: float = 0.0
+    lamp_rel_uncertainty: float = 0.0   # from a closing reference, when the run has one
+
+    def summary(self) -> dict:
+        return {"reference": self.reference.to_dict(),
+                "detector_offsets_deg": dataclasses.asdict(self.offsets),
+                "dark": self.dark.to_dict(), "proportional_noise": self.proportional_noise,
+                "lamp_rel_uncertainty": self.lamp_rel_uncertainty,
+                "lag_checks": [dict(dataclasses.asdict(c), offset_deg=c.offset_deg, offset_raw_deg=c.offset_raw_deg,
+                                    measured_delay_s=c.measured_delay_s) for c in self.lag_checks]}
+
+
+def run_scales(run: RawRun) -> dict:
+    s = run.attr("scales")
+    return {int(k): float(v[0]) / float(v[1]) for k, v in s.items()}
+
+
+def _samples(run, group, electronics, dark, scales, r0, lag=True) -> list[SweepSamples]:
+    return [sweep_samples(g, electronics, dark, scales, r0, lag) for g in run.sweeps(group)]
+
+
+def _r0(run, group, dark) -> tuple[float, float]:
+    ref = np.concatenate([g["reference_raw"][()] for g in run.sweeps(group)]).astype(float)
+    ref -= dark.reference_offset_counts
+    return float(ref.mean()), float(ref.std(ddof=1) / np.sqrt(len(ref)))
+
+
+def calibrate(run: RawRun) -> Calibration:
+    """Dark, reference beam and lag checks of a raw file."""
+    electronics = Electronics.from_metadata(run.attr("electronics"))
+    scales = run_scales(run)
+    dark = dark_from_sweeps(run.sweeps("dark"))
+    if not run.sweeps("reference"):
+        raise ValueError(f"{run.path} has no reference-beam sweeps: BRTF needs Sigma (eq. 3.3)")
+    r0, r0_sigma = _r0(run, "reference", dark)
+    ref_samples = _samples(run, "reference", electronics, dark, scales, r0)
+    raster = [s for s, g in zip(ref_samples, run.sweeps("reference"))
+              if json.loads(g.attrs["sweep"])["tag"].startswith("raster")]
+    if len(raster) < 3:
+        raise ValueError(f"{run.path}: the reference raster has {len(raster)} sweeps; at least 3 are needed")
+    reference = reference_from_raster(raster, r0, r0_sigma)
+    cal = Calibration(electronics, dark, reference, reference.offsets, scales)
+    lag_groups = run.sweeps("calibration")
+    if lag_groups:
+        comp = _samples(run, "calibration", electronics, dark, scales, r0, lag=True)
+        raw = _samples(run, "calibration", electronics, dark, scales, r0, lag=False)
+        tags = [json.loads(g.attrs["sweep"])["tag"] for g in lag_groups]
+        for k in range(0, len(tags) - 1, 2):
+            if tags[k].startswith("lag:up") and tags[k + 1].startswith("lag:down"):
+                cal.lag_checks.append(lag_check(comp[k], comp[k + 1], raw[k], raw[k + 1]))
+    closing = [s for s, g in zip(ref_samples, run.sweeps("reference"))
+               if json.loads(g.attrs["sweep"])["tag"].startswith("closing")]
+    if len(closing) >= 3:
+        again = reference_from_raster(closing, r0, r0_sigma)
+        cal.lamp_rel_uncertainty = abs(again.sigma_a_sr / reference.sigma_a_sr - 1.0) / np.sqrt(2.0)
+    return cal
+
+
+def brtf_points(samples: list[SweepSamples], cal: Calibration, c_rel: float):
+    """Per usable sample: x_out, BRTF and sigma by eq. 3.3."""
+    xs, b, sg, sweep_index, az, el = [], [], [], [], [], []
+    for k, s in enumerate(samples):
+        m = s.usable
+        x = exit_direction(s.angles_deg[1][m], s.angles_deg[2][m], s.angles_deg[3][m], s.angles_deg[4][m], cal.offsets)
+        c = np.abs(x[:, 2])
+        keep = c > GRAZING_COS
+        i = s.current_a[m][keep]
+        sig_i = np.hypot(s.sigma_dark_a[m][keep], c_rel * i)
+        denom = c[keep] * cal.reference.sigma_a_sr
+        xs.append(x[keep])
+        b.append(i / denom)
+        sg.append(sig_i / denom)
+        sweep_index.append(np.full(int(keep.sum()), k))
+        az.append(s.angles_deg[3][m][keep])
+        el.append(s.angles_deg[4][m][keep])
+    cat = lambda v, d=None: np.concatenate(v) if v else np.zeros((0, 3) if d == 3 else 0)  # noqa: E731
+    return cat(xs, 3), cat(b), cat(sg), cat(sweep_index), cat(az), cat(el)
+
+
+def quick_look(run_or_samples, cal: Calibration, group: str | None = None) -> Look:
+    """The BRTF estimate of one incidence's sweeps so far, for a strategy to refine on."""
+    samples = run_or_samples if group is None else _samples(run_or_samples, group, cal.electronics, cal.dark,
+                                                            cal.scales, cal.reference.r0_counts)
+    x, b, s, k, az, el = brtf_points(samples, cal, cal.proportional_noise)
+    return Look(az, el, x, b, s, k)
+
+
+def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) -> IncidenceBRTF:
+    g0 = run.f[group]
+    samples = _samples(run, group, cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)
+    x, b, s, _, _, _ = brtf_points(samples, cal, c_rel)
+    if len(b) == 0:
+        raise ValueError(f"{run.path}:{group} has no usable samples")
+    merged = sphere.merge_directions(x, b, s)
+    theta, phi = theta_phi_deg(merged.vectors)
+    inc = IncidenceBRTF(float(g0.attrs["theta_in_deg"]), float(g0.attrs["phi_in_deg"]), theta, phi,
+                        merged.values, merged.sigmas)
+    return sphere.integrate_incidence(inc, rel_sigma_reference_beam=cal.reference.sigma_rel_uncertainty,
+                                      rel_sigma_lamp_reference=cal.lamp_rel_uncertainty)
+
+
+def reduce_run(path) -> tuple[ReducedRun, Calibration]:
+    with RawRun(path) as run:
+        cal = calibrate(run)
+        measured = []
+        for group in run.incidences():
+            measured += _samples(run, group, cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)
+        cal.proportional_noise, _ = proportional_noise(measured)
+        incidences = [reduce_incidence(run, g, cal, cal.proportional_noise) for g in run.incidences()]
+        meta = {k: run.attr(k) for k in ("sample_name", "operator_notes", "rig", "strategy", "eds_sha256")}
+        meta["raw_file"] = str(path)
+        return ReducedRun(str(run.attr("sample_name", "")), incidences, meta), cal

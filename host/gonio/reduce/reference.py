@@ -1,0 +1,83 @@
+"""The reference beam: where it is (the detector's zero offsets), how much it is
+(Sigma = the solid-angle integral of its current, eq. 3.3) and the lamp level R0 at
+that time."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..geometry import DetectorOffsets
+
+
+@dataclasses.dataclass(frozen=True)
+class ReferenceBeam:
+    center_azimuth_deg: float      # nominal detector angles of the beam's centroid
+    center_elevation_deg: float
+    sigma_a_sr: float              # Sigma, A sr (r = 1 m)
+    sigma_rel_uncertainty: float   # relative one-sigma of Sigma (noise and raster spacing)
+    r0_counts: float               # mean dark-subtracted reference counts during the raster
+    r0_rel_uncertainty: float
+    peak_a: float
+
+    @property
+    def offsets(self) -> DetectorOffsets:
+        """The beam is truly at azimuth 180, elevation 0: what the detector axes are off by."""
+        return DetectorOffsets(180.0 - self.center_azimuth_deg, -self.center_elevation_deg)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def beam_center(samples) -> tuple[float, float, float]:
+    """Current-weighted centroid (azimuth, elevation) over the samples above 10 % of the peak."""
+    az = np.concatenate([s.angles_deg[3][s.usable] for s in samples])
+    el = np.concatenate([s.angles_deg[4][s.usable] for s in samples])
+    i = np.concatenate([s.current_a[s.usable] for s in samples])
+    peak = i.max()
+    m = i > 0.1 * peak
+    w = i[m] - 0.1 * peak
+    return float(np.sum(az[m] * w) / w.sum()), float(np.sum(el[m] * w) / w.sum()), float(peak)
+
+
+def _sweep_integral(s) -> tuple[float, float, float]:
+    """Integral of I cos(e) de along one elevation sweep (rad), and its noise variance."""
+    el = np.radians(s.angles_deg[4][s.usable])
+    i = s.current_a[s.usable]
+    sd = s.sigma_dark_a[s.usable]
+    order = np.argsort(el)
+    el, i, sd = el[order], i[order], sd[order]
+    w = np.zeros_like(el)
+    d = np.diff(el)
+    w[:-1] += d / 2
+    w[1:] += d / 2
+    f = i * np.cos(el)
+    return float(np.sum(w * f)), float(np.sum((w * sd * np.cos(el)) ** 2)), float(np.median(s.angles_deg[3]))
+
+
+def reference_from_raster(samples, r0_counts: float, r0_sigma_counts: float) -> ReferenceBeam:
+    """samples: SweepSamples of the raster's elevation sweeps (one azimuth each)."""
+    rows = sorted((_sweep_integral(s) for s in samples), key=lambda r: r[2])  # by azimuth
+    az = np.radians([r[2] for r in rows])
+    f = np.array([r[0] for r in rows])
+    var = np.array([r[1] for r in rows])
+    wa = np.zeros_like(az)
+    da = np.diff(az)
+    wa[:-1] += da / 2
+    wa[1:] += da / 2
+    sigma = float(np.sum(wa * f))
+    noise = float(np.sqrt(np.sum(wa**2 * var)))
+    # the raster spacing: the even and the odd sweeps alone (twice the spacing) should agree
+    halves = []
+    for start in (0, 1):
+        sub = slice(start, None, 2)
+        a2, f2 = az[sub], f[sub]
+        w2 = np.zeros_like(a2)
+        d2 = np.diff(a2)
+        w2[:-1] += d2 / 2
+        w2[1:] += d2 / 2
+        halves.append(np.sum(w2 * f2))
+    spacing = abs(halves[0] - halves[1]) / 2
+    rel = float(np.hypot(noise, spacing) / sigma) if sigma > 0 else float("inf")
+    caz, cel, peak = beam_center(samples)
+    return ReferenceBeam(caz, cel, sigma, rel, r0_counts, r0_sigma_counts / r0_counts if r0_counts else 0.0, peak)

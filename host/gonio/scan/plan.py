@@ -1,0 +1,163 @@
+"""Plans: what to measure, as data.
+
+A Sweep moves one axis at constant velocity between two angles while sampling, with
+the other axes standing at given angles, a gain mode and the shutter state.  A Plan is
+a list of sweeps plus the incidences they belong to.  Its rig time is estimated from
+the axes' kinematics the way the firmware moves (docs/protocol.md "Sweeps"): the axes
+that stand still are positioned first (profile moves), then the swept axis runs up to
+start - v^2/(2a), crosses the window at v and runs out as far beyond the end.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+KINDS = ("measure", "dark", "reference", "calibration")
+SDO_OVERHEAD_S = 0.004     # a sweep's set-up: about fifteen SDO round trips of ~0.26 ms
+MOVE_OVERHEAD_S = 0.0015   # a positioning move's handshake
+
+
+@dataclasses.dataclass(frozen=True)
+class Sweep:
+    axis: int                          # 1..4; detector sweeps use 4 (elevation) or 3 (azimuth)
+    start_deg: float
+    end_deg: float
+    velocity_deg_s: float
+    rate_hz: int = 2000
+    kind: str = "measure"
+    fixed_deg: tuple[tuple[int, float], ...] = ()  # (axis, angle) of the axes that stand still
+    gain_stage: int | None = None      # None: auto-ranging
+    shutter_open: bool = True
+    incidence: int | None = None       # index into Plan.incidences
+    tag: str = ""                      # what made it: "prescan", "fine", "dark@stage3", ...
+
+    def __post_init__(self):
+        if self.axis not in (1, 2, 3, 4):
+            raise ValueError(f"sweep axis {self.axis}: expected 1..4")
+        if self.start_deg == self.end_deg:
+            raise ValueError(f"sweep of axis {self.axis} from {self.start_deg} to itself")
+        if not self.velocity_deg_s > 0:
+            raise ValueError(f"sweep velocity {self.velocity_deg_s} deg/s: expected > 0")
+        if not 1 <= self.rate_hz <= 8000:
+            raise ValueError(f"sample rate {self.rate_hz} Hz: expected 1..8000")
+        if self.kind not in KINDS:
+            raise ValueError(f"sweep kind {self.kind!r}: expected one of {KINDS}")
+        if self.gain_stage is not None and not 0 <= self.gain_stage <= 7:
+            raise ValueError(f"gain stage {self.gain_stage}: expected 0..7 or None (auto)")
+        if any(a == self.axis for a, _ in self.fixed_deg):
+            raise ValueError(f"axis {self.axis} is both swept and fixed")
+
+    @property
+    def fixed(self) -> dict[int, float]:
+        return dict(self.fixed_deg)
+
+    @property
+    def samples(self) -> int:
+        return int(abs(self.end_deg - self.start_deg) / self.velocity_deg_s * self.rate_hz)
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["fixed_deg"] = [list(p) for p in self.fixed_deg]
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Sweep":
+        d = dict(d)
+        d["fixed_deg"] = tuple((int(a), float(v)) for a, v in d.get("fixed_deg", ()))
+        return cls(**d)
+
+
+@dataclasses.dataclass
+class Plan:
+    sweeps: list[Sweep]
+    incidences: list[tuple[float, float]] = dataclasses.field(default_factory=list)  # (theta_in, phi_in) deg
+    strategy: str = ""
+    parameters: dict = dataclasses.field(default_factory=dict)
+
+    def __add__(self, other: "Plan") -> "Plan":
+        return Plan(self.sweeps + other.sweeps, self.incidences or other.incidences, self.strategy, self.parameters)
+
+    def to_json(self) -> str:
+        return json.dumps({"format": "gonio-plan/1", "strategy": self.strategy, "parameters": self.parameters,
+                           "incidences": [list(i) for i in self.incidences],
+                           "sweeps": [s.to_dict() for s in self.sweeps]}, indent=1)
+
+    @classmethod
+    def from_json(cls, text: str) -> "Plan":
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"not a plan: {e}") from e
+        if d.get("format") != "gonio-plan/1":
+            raise ValueError(f"not a gonio plan (format {d.get('format')!r}, expected 'gonio-plan/1')")
+        return cls([Sweep.from_dict(s) for s in d["sweeps"]], [tuple(i) for i in d.get("incidences", [])],
+                   d.get("strategy", ""), d.get("parameters", {}))
+
+    def save(self, path) -> None:
+        Path(path).write_text(self.to_json())
+
+    @classmethod
+    def load(cls, path) -> "Plan":
+        return cls.from_json(Path(path).read_text())
+
+    def describe(self, kinematics=None) -> str:
+        lines = [f"plan '{self.strategy}': {len(self.sweeps)} sweeps, {sum(s.samples for s in self.sweeps)} samples, "
+                 f"incidences {self.incidences}"]
+        if kinematics:
+            c = estimate_cost(self, kinematics)
+            lines.append(f"rig time {c.total_s:.1f} s ({c.acquiring_s:.1f} s acquiring, {c.moving_s:.1f} s moving)")
+        lines.append(" #  kind        axis   from      to    deg/s    Hz  gain  fixed")
+        for i, s in enumerate(self.sweeps):
+            fixed = " ".join(f"{a}:{v:.3f}" for a, v in s.fixed_deg)
+            lines.append(f"{i:3d} {s.kind:<10} {s.axis:>3} {s.start_deg:8.3f} {s.end_deg:8.3f} {s.velocity_deg_s:7.2f} "
+                         f"{s.rate_hz:5d}  {'auto' if s.gain_stage is None else s.gain_stage:>4}  {fixed} {s.tag}")
+        return "\n".join(lines)
+
+
+@dataclasses.dataclass
+class Cost:
+    total_s: float
+    acquiring_s: float
+    moving_s: float
+    per_sweep_s: list[float]
+
+
+def run_up_deg(kin, v_deg_s: float) -> float:
+    """The firmware's run-up distance: v^2/(2a) + 5 ms at speed + 16 increments."""
+    return v_deg_s**2 / (2 * kin.acceleration_deg_s2) + v_deg_s / 200 + 16 / float(kin.increments_per_degree)
+
+
+def estimate_cost(plan: Plan, kinematics: dict, start_deg: dict[int, float] | None = None) -> Cost:
+    """Rig time of a plan; kinematics maps axis -> driver.axes.Kinematics."""
+    pos = dict(start_deg or {})
+    total = acquiring = moving = 0.0
+    per = []
+    for s in plan.sweeps:
+        t = SDO_OVERHEAD_S
+        # the axes that stand still move one after the other
+        for axis, deg in s.fixed_deg:
+            if axis in pos and pos[axis] != deg:
+                dt = kinematics[axis].move_time_s(deg - pos[axis]) + MOVE_OVERHEAD_S
+                t += dt
+                moving += dt
+            pos[axis] = deg
+        k = kinematics[s.axis]
+        v = min(s.velocity_deg_s, k.max_velocity_deg_s)
+        sign = 1.0 if s.end_deg > s.start_deg else -1.0
+        r = run_up_deg(k, v)
+        pre, post = s.start_deg - sign * r, s.end_deg + sign * r
+        if s.axis in pos:
+            dt = k.move_time_s(pre - pos[s.axis])
+            t += dt
+            moving += dt
+        span = abs(post - pre)
+        # the sweep's own move brakes with the acceleration, as the firmware does
+        sweep_t = dataclasses.replace(k, deceleration_deg_s2=k.acceleration_deg_s2).move_time_s(span, v)
+        t += sweep_t
+        acquiring += abs(s.end_deg - s.start_deg) / v
+        moving += sweep_t - abs(s.end_deg - s.start_deg) / v
+        pos[s.axis] = post
+        per.append(t)
+        total += t
+    return Cost(total, acquiring, moving, per)

@@ -1,0 +1,20 @@
+"""Scan strategies by name (the --strategy of gonio plan/measure)."""
+from __future__ import annotations
+
+from .uniform import Uniform
+
+_STRATEGIES = {"uniform": Uniform}
+
+
+def register(name: str, cls) -> None:
+    _STRATEGIES[name] = cls
+
+
+def make_strategy(name: str, rate_hz: int = 2000, spacing_deg: float | None = None):
+    if name not in _STRATEGIES:
+        raise ValueError(f"unknown strategy {name!r}; expected one of {', '.join(sorted(_STRATEGIES))}")
+    cls = _STRATEGIES[name]
+    kw = {"rate_hz": rate_hz}
+    if spacing_deg is not None:
+        kw["spacing_deg"] = spacing_deg
+    return cls(**kw)

@@ -1,0 +1,55 @@
+"""What a scan strategy is: a maker of plans for one incidence.
+
+A strategy yields plans; after each is executed it receives what was measured so far
+for the incidence (a quick-look BRTF estimate at the measured directions) and may yield
+another, refining where it sees fit, or stop.  Strategies never touch the device, so
+they can be run against recorded or synthetic data and costed without a rig.
+"""
+from __future__ import annotations
+
+import abc
+import dataclasses
+from typing import Generator
+
+import numpy as np
+
+from .plan import Plan
+
+
+@dataclasses.dataclass
+class Incidence:
+    index: int
+    theta_in_deg: float
+    phi_in_deg: float
+    rotation_deg: float   # sample axes that set it
+    swivel_deg: float
+
+
+@dataclasses.dataclass
+class Look:
+    """What has been measured so far for one incidence, quickly reduced."""
+
+    azimuth_deg: np.ndarray      # detector axes of each sample (nominal)
+    elevation_deg: np.ndarray
+    x_out: np.ndarray            # (N, 3) sample-frame directions
+    brtf: np.ndarray             # estimated BRTF, 1/sr
+    sigma: np.ndarray            # its noise estimate, 1/sr
+    sweep: np.ndarray            # index of the sweep each sample came from
+
+
+class Strategy(abc.ABC):
+    name: str = "strategy"
+
+    @abc.abstractmethod
+    def plans(self, incidence: Incidence) -> Generator[Plan, Look, None]:
+        """Yields plans; each yield receives the Look after that plan ran."""
+
+
+def transmission_azimuths_deg(swivel_deg: float, spacing_deg: float, margin_deg: float = 0.0) -> np.ndarray:
+    """Detector azimuths whose elevation sweeps cover the transmission hemisphere of a sample
+    swivelled by swivel_deg: the lab half-space behind the sample, azimuth in
+    (swivel + 90, swivel + 270), normalised into (-180, 180]."""
+    lo, hi = swivel_deg + 90.0 + margin_deg, swivel_deg + 270.0 - margin_deg
+    n = int(np.floor((hi - lo) / spacing_deg))
+    az = lo + spacing_deg / 2 + spacing_deg * np.arange(n)
+    return (az + 180.0) % 360.0 - 180.0

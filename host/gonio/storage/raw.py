@@ -1,0 +1,132 @@
+"""The raw HDF5 file of a measurement (docs/formats.md, format gonio-raw/1).
+
+    /                       attrs: format, sample_name, operator_notes, created, rig, bus,
+                            identity (JSON), eds_sha256, eds_version, node_id, scales (JSON),
+                            kinematics (JSON), strategy, plan (JSON, the plan as executed)
+    /dark/sweep_NNNN        shutter closed, one gain stage per sweep
+    /reference/sweep_NNNN   the empty holder: the beam itself
+    /calibration/...        calibration sweeps (bidirectional passes through the beam)
+    /incidence_KK           attrs: theta_in_deg, phi_in_deg, rotation_deg, swivel_deg
+    /incidence_KK/sweep_NNNN
+    /events                 attrs: JSON list of emergencies and warnings, in order
+
+Each sweep group holds the decoded samples as datasets -- seq (u1), time_us (i8),
+detector_raw, reference_raw, position (i4; the swept axis's latched increments),
+gain_stage (u1), flags (u1: gain-and-flags byte of the stream) -- and as attributes the
+sweep as planned (JSON), the command in increments, the rate and conversion period,
+the positions of all axes before it, the counts kept/decoded/missing, and the rig time.
+The file is flushed after every sweep, so an interrupted run keeps what was measured.
+"""
+from __future__ import annotations
+
+import datetime
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+FORMAT = "gonio-raw/1"
+GROUPS = {"dark": "dark", "reference": "reference", "calibration": "calibration"}
+
+
+class RawFileError(ValueError):
+    """A file that is not a gonio raw file, or not the version this code reads."""
+
+
+class RawWriter:
+    def __init__(self, path, metadata: dict, overwrite: bool = False):
+        self.path = Path(path)
+        if self.path.exists() and not overwrite:
+            raise FileExistsError(f"{self.path} exists; give another name (nothing already measured is overwritten)")
+        self.f = h5py.File(self.path, "w")
+        self.f.attrs["format"] = FORMAT
+        self.f.attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
+        for k, v in metadata.items():
+            self.f.attrs[k] = v if isinstance(v, (str, int, float)) else json.dumps(v)
+        self.f.attrs["events"] = "[]"
+        self.f.flush()
+        self._counts: dict[str, int] = {}
+
+    def set_attrs(self, group: str | None, **attrs) -> None:
+        g = self.f if group is None else self.f.require_group(group)
+        for k, v in attrs.items():
+            g.attrs[k] = v if isinstance(v, (str, int, float)) else json.dumps(v)
+        self.f.flush()
+
+    def incidence_group(self, k: int) -> str:
+        return f"incidence_{k:02d}"
+
+    def add_event(self, event: dict) -> None:
+        events = json.loads(self.f.attrs["events"])
+        events.append(event)
+        self.f.attrs["events"] = json.dumps(events)
+        self.f.flush()
+
+    def add_sweep(self, group: str, sweep_dict: dict, result) -> str:
+        """Stores one sweep (a driver.acquisition.SweepResult) and flushes."""
+        n = self._counts.get(group, 0)
+        self._counts[group] = n + 1
+        g = self.f.require_group(group).create_group(f"sweep_{n:04d}")
+        s = result.stream
+        g.create_dataset("seq", data=s.seq.astype(np.uint8))
+        g.create_dataset("time_us", data=s.time_us.astype(np.int64))
+        g.create_dataset("detector_raw", data=s.fields["detector_raw"].astype(np.int32))
+        g.create_dataset("reference_raw", data=s.fields["reference_raw"].astype(np.int32))
+        g.create_dataset("position", data=s.fields["latched_position"].astype(np.int32))
+        g.create_dataset("gain_stage", data=s.flags["gain_stage"].astype(np.uint8))
+        g.create_dataset("flags", data=s.fields["gain_and_flags"].astype(np.uint8))
+        a = g.attrs
+        a["sweep"] = json.dumps(sweep_dict)
+        a["axis"], a["start"], a["end"], a["velocity"] = result.axis, result.start, result.end, result.velocity
+        a["rate_hz"], a["period_us"], a["counter"] = result.rate_hz, result.period_us, result.counter
+        a["kept"], a["decoded"], a["missing"], a["lost"] = result.kept, len(s), result.missing, s.lost
+        a["positions_before"] = json.dumps({str(k): int(v) for k, v in result.positions.items()})
+        a["rig_time_s"] = json.dumps(list(result.rig_time_s))
+        a["emergencies"] = json.dumps([e.describe() for e in result.emergencies])
+        self.f.flush()
+        return g.name
+
+    def close(self) -> None:
+        if self.f:
+            self.f.close()
+            self.f = None
+
+
+class RawRun:
+    """Read access to a raw file."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        try:
+            self.f = h5py.File(self.path, "r")
+        except OSError as e:
+            raise RawFileError(f"{self.path} is not an HDF5 file: {e}") from e
+        fmt = self.f.attrs.get("format")
+        if fmt != FORMAT:
+            self.f.close()
+            raise RawFileError(f"{self.path} has format {fmt!r}; this version reads {FORMAT!r} "
+                               f"(a reduced file? use `gonio integrate` or `gonio fit` on it)")
+
+    def attr(self, name, default=None):
+        v = self.f.attrs.get(name, default)
+        if isinstance(v, str) and v[:1] in "[{":
+            return json.loads(v)
+        return v
+
+    def sweeps(self, group: str) -> list[h5py.Group]:
+        if group not in self.f:
+            return []
+        return [self.f[group][k] for k in sorted(self.f[group]) if k.startswith("sweep_")]
+
+    def incidences(self) -> list[str]:
+        return sorted(k for k in self.f if k.startswith("incidence_"))
+
+    def close(self) -> None:
+        self.f.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
