@@ -8,7 +8,10 @@ bool homing_supported(int8_t m)
     return (m >= 17 && m <= 22) || m == 35 || m == 37;
 }
 
-bool homing_active(const homing_t *h) { return h->phase == HM_SEEK || h->phase == HM_BACK || h->phase == HM_FINAL; }
+bool homing_active(const homing_t *h)
+{
+    return h->phase == HM_SEEK || h->phase == HM_BACK || h->phase == HM_FINAL || h->phase == HM_RETURN;
+}
 
 static void run(homing_t *h, ramp_t *r, int8_t dir, uint32_t speed, const homing_params_t *p)
 {
@@ -49,14 +52,16 @@ void homing_start(homing_t *h, ramp_t *r, int8_t method, uint8_t sw, const homin
 
 void homing_tick(homing_t *h, ramp_t *r, uint8_t sw, uint32_t acc)
 {
-    if (!homing_active(h))
+    if (!homing_active(h) || h->phase == HM_RETURN)
         return;
     uint8_t now = sw & h->mask;
     if (now != h->last_sw) {
         h->last_sw = now;
         if (h->moving && !h->edge) {
             h->edge = true;
-            h->edge_pos = r->pos;
+            /* the home position is the switch's boundary step, the last one still active,
+             * whichever way the edge was crossed: so every method agrees on it */
+            h->edge_pos = now ? r->pos : r->pos - r->dir;
             ramp_stop(r, acc);
         }
     }
@@ -66,6 +71,11 @@ void homing_poll(homing_t *h, ramp_t *r, uint8_t sw, const homing_params_t *p)
 {
     if (!homing_active(h))
         return;
+    if (h->phase == HM_RETURN) {
+        if (ramp_idle(r))
+            h->phase = HM_DONE;
+        return;
+    }
     if (h->moving && !h->edge) {
         int32_t gone = r->pos - h->phase_start;
         if (gone < 0)
@@ -96,6 +106,10 @@ void homing_poll(homing_t *h, ramp_t *r, uint8_t sw, const homing_params_t *p)
         break;
     case HM_FINAL:
         ramp_set_position(r, r->pos - h->edge_pos + p->home_offset);
+        h->phase = HM_RETURN; /* back to the home position, slowly */
+        ramp_move_to(r, p->home_offset, p->slow, p->acc, p->acc);
+        break;
+    case HM_RETURN:
         h->phase = HM_DONE;
         break;
     default: break;

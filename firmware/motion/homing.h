@@ -5,7 +5,9 @@
  * active on the negative side (final approach positive/negative); 35/37 current
  * position.  The home edge is approached last at the slow "search for zero" speed
  * and latched at the step where the switch changed; that position then gets the
- * value of the home offset (0x607C). */
+ * value of the home offset (0x607C).  The home position is the boundary step of the
+ * switch's active region (its last active step), whichever way the edge is crossed;
+ * homing ends with the axis standing there, at the home offset. */
 #ifndef HOMING_H
 #define HOMING_H
 
@@ -14,7 +16,7 @@
 
 #include "ramp.h"
 
-typedef enum { HM_IDLE, HM_SEEK, HM_BACK, HM_FINAL, HM_DONE, HM_ERROR, HM_INTERRUPTED } homing_phase_t;
+typedef enum { HM_IDLE, HM_SEEK, HM_BACK, HM_FINAL, HM_RETURN, HM_DONE, HM_ERROR, HM_INTERRUPTED } homing_phase_t;
 
 typedef struct {
     uint8_t phase;          /* homing_phase_t */

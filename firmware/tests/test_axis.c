@@ -118,8 +118,10 @@ static void test_homing_on_home_switch_latches_the_edge(void)
     uint32_t sw = rd(0x6041, 0);
     CHECK((sw & 0x3400) == 0x1400, "homing status 0x%04X, expected attained + target reached", sw);
     CHECK(sw & 0x4000, "homed bit 14 missing");
-    /* method 19: the edge is latched at the first step below the switch (4999) */
-    CHECK_EQ((int32_t)rd(0x6064, 0) - th.steps[0], -250 - 4999);
+    /* the home position is the switch's boundary step (5000, its last active one), and the
+       axis ends standing there with the home offset as its position */
+    CHECK_EQ((int32_t)rd(0x6064, 0), -250);
+    CHECK_EQ(th.steps[0], 5000);
 }
 
 static void test_homing_current_position(void)

@@ -43,6 +43,12 @@ def parse_bus_uri(uri: str, source: str = "--bus") -> BusSpec:
         query = dict(parse_qsl(u[4:], keep_blank_values=False)) if "?" in u else {}
         channel = query.pop("channel", f"gonio-{os.getpid()}-{next(_sim_ids)}")
         return BusSpec(u, dict(interface="gonio_sim", channel=channel, **query), True, source)
+    if u.startswith("gs_usb://"):  # not a valid URL scheme for urllib (underscore)
+        index = u[len("gs_usb://"):].strip("/") or "0"
+        if not index.isdigit():
+            raise BusUriError(f"{uri!r}: expected gs_usb://[INDEX] with a number, e.g. gs_usb://0")
+        return BusSpec(u, dict(interface="gs_usb", channel=int(index), index=int(index), bitrate=BITRATE),
+                       False, source)
     parts = urlsplit(u)
     scheme = parts.scheme
     if scheme == "socketcand":
@@ -56,12 +62,6 @@ def parse_bus_uri(uri: str, source: str = "--bus") -> BusSpec:
         if not channel:
             raise BusUriError(f"{uri!r}: expected socketcan://INTERFACE, e.g. socketcan://can0")
         return BusSpec(u, dict(interface="socketcan", channel=channel), False, source)
-    if scheme == "gs_usb":
-        index = (parts.netloc + parts.path).strip("/") or "0"
-        if not index.isdigit():
-            raise BusUriError(f"{uri!r}: expected gs_usb://[INDEX] with a number, e.g. gs_usb://0")
-        return BusSpec(u, dict(interface="gs_usb", channel=int(index), index=int(index), bitrate=BITRATE),
-                       False, source)
     if scheme == "slcan":
         serial = u[len("slcan://"):]
         if not serial:
