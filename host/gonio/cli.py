@@ -132,7 +132,8 @@ def eds_kinematics():
         f = float(scale)
         lo, hi = od[0x607D + b][1].default, od[0x607D + b][2].default
         out[n] = Kinematics(scale, od[0x607F + b].default / f, od[0x6083 + b].default / f,
-                            od[0x6084 + b].default / f, (lo / f, hi / f) if lo < hi else None)
+                            od[0x6084 + b].default / f, (lo / f, hi / f) if lo < hi else None,
+                            min(od[0x6081 + b].default, od[0x607F + b].default) / f)
     return out
 
 

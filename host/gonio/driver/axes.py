@@ -22,10 +22,11 @@ class Kinematics:
     """What the planner needs to cost a motion of one axis, in degrees."""
 
     increments_per_degree: Fraction
-    max_velocity_deg_s: float
+    max_velocity_deg_s: float          # sweeps run up at this (0x607F)
     acceleration_deg_s2: float
     deceleration_deg_s2: float
     limits_deg: tuple[float, float] | None
+    profile_velocity_deg_s: float = 0.0  # positioning moves (0x6081); 0: the maximum
 
     def move_time_s(self, distance_deg: float, velocity_deg_s: float | None = None) -> float:
         """Trapezoidal (or triangular) move time."""
@@ -63,7 +64,7 @@ class Axis:
         lo, hi = r(self.obj(0x607D), 1), r(self.obj(0x607D), 2)
         f = float(self.scale)
         return Kinematics(self.scale, r(self.obj(0x607F)) / f, r(self.obj(0x6083)) / f, r(self.obj(0x6084)) / f,
-                          (lo / f, hi / f) if lo < hi else None)
+                          (lo / f, hi / f) if lo < hi else None, min(r(self.obj(0x6081)), r(self.obj(0x607F))) / f)
 
     # -- state ----------------------------------------------------------------------------
     def statusword(self) -> int:

@@ -8,7 +8,7 @@ import time
 from ..driver.acquisition import run_sweep, set_gain, set_shutter
 from ..driver.axes import all_axes
 from ..driver.device import Device, DeviceError
-from ..scan.plan import Plan, Sweep, estimate_cost
+from ..scan.plan import Plan, Sweep, estimate_cost, validate
 from ..storage.raw import RawWriter
 
 
@@ -40,6 +40,7 @@ class Executor:
 
     def run(self, plan: Plan, group_of=lambda s: s.kind) -> list[str]:
         """Runs every sweep; returns the raw-file groups written, in order."""
+        validate(plan, self.kinematics)
         cost = estimate_cost(plan, self.kinematics, self.positions_deg())
         task = None
         if self.progress is not None:

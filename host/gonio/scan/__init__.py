@@ -2,4 +2,4 @@
 A plan can be printed, costed in rig time without a rig, saved and replayed;
 the executor (gonio.execute) runs it."""
 
-from .plan import Cost, Plan, Sweep, estimate_cost  # noqa: F401
+from .plan import Cost, Plan, PlanError, Sweep, estimate_cost, validate  # noqa: F401

@@ -115,6 +115,32 @@ class Plan:
         return "\n".join(lines)
 
 
+class PlanError(ValueError):
+    """A plan the rig cannot run (outside an axis's limits, faster than it can go)."""
+
+
+def validate(plan: Plan, kinematics: dict) -> None:
+    """Refuses, before anything moves, a plan with a sweep or position the rig cannot do."""
+    for i, s in enumerate(plan.sweeps):
+        for axis, deg in s.fixed_deg:
+            lim = kinematics[axis].limits_deg
+            if lim and not lim[0] <= deg <= lim[1]:
+                raise PlanError(f"sweep {i} ({s.tag or s.kind}): axis {axis} at {deg:.3f} deg is outside its "
+                                f"limits {lim[0]:.1f}..{lim[1]:.1f} deg")
+        k = kinematics[s.axis]
+        if s.velocity_deg_s > k.max_velocity_deg_s:
+            raise PlanError(f"sweep {i} ({s.tag or s.kind}): {s.velocity_deg_s} deg/s is faster than axis {s.axis} "
+                            f"goes ({k.max_velocity_deg_s:.1f} deg/s)")
+        if k.limits_deg:
+            sign = 1.0 if s.end_deg > s.start_deg else -1.0
+            r = run_up_deg(k, s.velocity_deg_s)
+            lo, hi = sorted((s.start_deg - sign * r, s.end_deg + sign * r))
+            if lo < k.limits_deg[0] or hi > k.limits_deg[1]:
+                raise PlanError(f"sweep {i} ({s.tag or s.kind}): axis {s.axis} from {s.start_deg:.3f} to "
+                                f"{s.end_deg:.3f} deg needs {lo:.3f}..{hi:.3f} deg with its run-up and run-out, "
+                                f"outside the limits {k.limits_deg[0]:.1f}..{k.limits_deg[1]:.1f} deg")
+
+
 @dataclasses.dataclass
 class Cost:
     total_s: float
@@ -138,7 +164,8 @@ def estimate_cost(plan: Plan, kinematics: dict, start_deg: dict[int, float] | No
         # the axes that stand still move one after the other
         for axis, deg in s.fixed_deg:
             if axis in pos and pos[axis] != deg:
-                dt = kinematics[axis].move_time_s(deg - pos[axis]) + MOVE_OVERHEAD_S
+                kin = kinematics[axis]
+                dt = kin.move_time_s(deg - pos[axis], kin.profile_velocity_deg_s or None) + MOVE_OVERHEAD_S
                 t += dt
                 moving += dt
             pos[axis] = deg
