@@ -1,9 +1,10 @@
 """Scan strategies by name (the --strategy of gonio plan/measure)."""
 from __future__ import annotations
 
+from .adaptive1995 import Adaptive1995
 from .uniform import Uniform
 
-_STRATEGIES = {"uniform": Uniform}
+_STRATEGIES = {"uniform": Uniform, "adaptive": Adaptive1995}
 
 
 def register(name: str, cls) -> None:
