@@ -1,0 +1,156 @@
+"""Direct-hemispherical transmittance tau_dh (and reflectance rho_dh) of one incidence
+with its error budget, eq. 2.59: integral over the hemisphere of BRTF cos(alpha) dOmega.
+
+Two rules over the measured region, the spherical convex hull of the data:
+
+* Voronoi midpoint rule (eq. 3.6): sum BRTF_i cos(alpha_i) Psi_i, Psi_i the Voronoi
+  cell of point i clipped to the measured region.
+* Trapezoid rule: the integral of the linear interpolant over the spherical
+  Delaunay triangles, cosine weight integrated per triangle (trapezoid.py).
+
+value = trapezoid + the estimated contribution of the unmeasured part
+(missing_band.py).  The budget (gonio.reduced.TauBudget, one sigma, absolute):
+
+* sigma_statistical: sqrt(sum (w_i sigma_i)^2) with w_i the weights of the linear
+  estimator that gives `value` (trapezoid plus band estimate): eq. 3.7 for that rule.
+  The eq. 3.7 sum with Voronoi weights is reported alongside.
+* sigma_reference: |value| * sqrt(r_Sigma^2 + r_R0^2), the relative sigmas of the
+  reference-beam integral Sigma and the lamp reference R0 given by the caller; they
+  scale every point alike (fully correlated), so they do not average down.
+* sigma_discretisation: |Voronoi - trapezoid|.
+* sigma_missing: model uncertainty of the unmeasured part.
+
+Negative BRTF values (dark-subtracted noise) enter as they are: clipping them would
+bias tau upward.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..reduced import IncidenceBRTF, TauBudget
+from .checks import as_nonnegative_scalar
+from .directions import REFLECTION, SIDES, TRANSMISSION, DEFAULT_EQUATOR_TOL_RAD
+from .hemisphere import Hemisphere, prepare_hemisphere
+from .merge import DEFAULT_MERGE_TOL_RAD
+from .missing_band import MissingBand, estimate_missing_band
+from .trapezoid import trapezoid_cos_weights_sr
+from .voronoi import voronoi_solid_angles_sr
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class HemisphereIntegral:
+    """tau_dh or rho_dh of one hemisphere: the budget and what it was computed from."""
+
+    budget: TauBudget
+    side: str
+    n_points: int                       # input points in the hemisphere (equator included)
+    n_merged_away: int                  # of those, folded into a repeated direction
+    sigma_statistical_voronoi: float    # eq. 3.7 with the Voronoi weights cos(alpha_i) Psi_i
+    missing: MissingBand
+    max_edge_deg: float                 # longest triangle edge: the widest gap interpolated across
+    voronoi_cells_sr: np.ndarray        # (M,) Psi_i clipped to the measured region, per merged point
+    trapezoid_weights_sr: np.ndarray    # (M,) cos-weighted trapezoid weights, per merged point
+    hemisphere: Hemisphere
+
+
+def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 0.0,
+                         rel_sigma_lamp_reference: float = 0.0) -> HemisphereIntegral:
+    """tau_dh (transmission) or rho_dh (reflection) of a prepared hemisphere, with its budget.
+
+    rel_sigma_reference_beam, rel_sigma_lamp_reference: relative one-sigma of the
+    reference-beam integral Sigma and of the lamp reference R0 (e.g. 0.002 for 0.2 %).
+    """
+    r_sig = as_nonnegative_scalar(rel_sigma_reference_beam, "rel_sigma_reference_beam")
+    r_r0 = as_nonnegative_scalar(rel_sigma_lamp_reference, "rel_sigma_lamp_reference")
+    tri = hemi.require_triangulation()
+    f = hemi.merged.values
+    sig = hemi.merged.sigmas
+    z = tri.vertices[:, 2]
+    w_trap = trapezoid_cos_weights_sr(tri)
+    psi = voronoi_solid_angles_sr(tri, "measured")
+    w_vor = psi * z
+    value_trap = float(w_trap @ f)
+    value_vor = float(w_vor @ f)
+    measured_sr = float(w_trap.sum())
+    band = estimate_missing_band(tri, f, measured_sr)
+    value = value_trap + band.estimate
+    sigma_stat = float(np.sqrt(np.sum(((w_trap + band.weights_sr) * sig) ** 2)))
+    sigma_stat_vor = float(np.sqrt(np.sum((w_vor * sig) ** 2)))
+    v = tri.vertices
+    t = tri.triangles
+    edges = np.concatenate([np.einsum("ij,ij->i", v[t[:, k]], v[t[:, (k + 1) % 3]]) for k in range(3)])
+    budget = TauBudget(
+        value=value,
+        sigma_statistical=sigma_stat,
+        sigma_reference=abs(value) * float(np.hypot(r_sig, r_r0)),
+        sigma_discretisation=abs(value_vor - value_trap),
+        sigma_missing=band.sigma,
+        value_voronoi=value_vor,
+        value_trapezoid=value_trap,
+        missing_estimate=band.estimate,
+        coverage=min(measured_sr / np.pi, 1.0),
+    )
+    return HemisphereIntegral(
+        budget=budget, side=hemi.side, n_points=len(hemi.source_index),
+        n_merged_away=hemi.merged.n_merged_away, sigma_statistical_voronoi=sigma_stat_vor,
+        missing=band, max_edge_deg=float(np.degrees(np.arccos(np.clip(edges.min(), -1.0, 1.0)))),
+        voronoi_cells_sr=psi, trapezoid_weights_sr=w_trap, hemisphere=hemi)
+
+
+def hemisphere_integral(theta_out_deg, phi_out_deg, brtf, sigma, side: str, *,
+                        rel_sigma_reference_beam: float = 0.0, rel_sigma_lamp_reference: float = 0.0,
+                        merge_tol_rad: float = DEFAULT_MERGE_TOL_RAD,
+                        equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD) -> HemisphereIntegral:
+    """Prepare the `side` hemisphere of (N,) measured points and integrate it (see integrate_hemisphere)."""
+    hemi = prepare_hemisphere(theta_out_deg, phi_out_deg, brtf, sigma, side,
+                              merge_tol_rad=merge_tol_rad, equator_tol_rad=equator_tol_rad)
+    return integrate_hemisphere(hemi, rel_sigma_reference_beam=rel_sigma_reference_beam,
+                                rel_sigma_lamp_reference=rel_sigma_lamp_reference)
+
+
+def tau_dh(theta_out_deg, phi_out_deg, brtf, sigma, **options) -> TauBudget:
+    """Direct-hemispherical transmittance of one incidence (points with theta_out >= 90 deg used)."""
+    return hemisphere_integral(theta_out_deg, phi_out_deg, brtf, sigma, TRANSMISSION, **options).budget
+
+
+def rho_dh(theta_out_deg, phi_out_deg, brtf, sigma, **options) -> TauBudget:
+    """Direct-hemispherical reflectance of one incidence (points with theta_out <= 90 deg used)."""
+    return hemisphere_integral(theta_out_deg, phi_out_deg, brtf, sigma, REFLECTION, **options).budget
+
+
+def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float = 0.0,
+                        rel_sigma_lamp_reference: float = 0.0, sides=SIDES,
+                        merge_tol_rad: float = DEFAULT_MERGE_TOL_RAD,
+                        equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD) -> IncidenceBRTF:
+    """A copy of `inc` with tau and rho (TauBudget) and solid_angle_sr filled.
+
+    A side in `sides` with no measured point gets None; a side not in `sides` keeps
+    what `inc` had.  solid_angle_sr is each point's Voronoi cell in its hemisphere
+    (hemisphere Voronoi, summing to 2 pi per hemisphere); repeated directions share
+    their merged cell equally, and a point on the equator gets both of its halves.
+    """
+    for side in sides:
+        if side not in SIDES:
+            raise ValueError(f"sides contains {side!r}, expected a subset of {SIDES}")
+    out = {}
+    cells = np.zeros(len(inc.brtf))
+    have_cells = False
+    for side in sides:
+        try:
+            hemi = prepare_hemisphere(inc.theta_out_deg, inc.phi_out_deg, inc.brtf, inc.sigma, side,
+                                      merge_tol_rad=merge_tol_rad, equator_tol_rad=equator_tol_rad)
+        except ValueError as exc:
+            if "no direction in the" in str(exc):
+                out["tau" if side == TRANSMISSION else "rho"] = None
+                continue
+            raise
+        res = integrate_hemisphere(hemi, rel_sigma_reference_beam=rel_sigma_reference_beam,
+                                   rel_sigma_lamp_reference=rel_sigma_lamp_reference)
+        out["tau" if side == TRANSMISSION else "rho"] = res.budget
+        psi = voronoi_solid_angles_sr(hemi.require_triangulation(), "hemisphere")
+        share = psi / hemi.merged.counts
+        np.add.at(cells, hemi.source_index, share[hemi.merged.inverse])
+        have_cells = True
+    return dataclasses.replace(inc, solid_angle_sr=cells if have_cells else inc.solid_angle_sr, **out)

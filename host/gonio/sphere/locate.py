@@ -1,0 +1,94 @@
+"""Point location in a hemisphere triangulation: which measured triangle holds a direction.
+
+A visibility walk (Edelsbrunner): start in a triangle at the nearest vertex (k-d
+tree), step across the edge the query lies beyond, stop inside or at the boundary
+of the measured region.  On a Delaunay triangulation the walk terminates; from
+the nearest vertex it takes one to a few steps.  All queries walk together.
+
+Because the measured region is spherically convex, a query beyond a boundary edge
+is outside it.  A query beyond the boundary by at most `boundary_tol_rad` (e.g. a
+grid node on the small circle through the last data ring, which the great-circle
+chords between the ring points cut off by ~1e-4 rad) is assigned to the boundary
+edge: its barycentric weight across the edge is set to zero, i.e. it gets the
+value at its projection onto the edge -- no extrapolation.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .checks import as_nonnegative_scalar, as_unit_vectors
+from .polygons import det3
+from .triangulation import HemisphereTriangulation
+
+DEFAULT_BOUNDARY_TOL_RAD = 1e-3
+_INSIDE_REL_TOL = 1e-12
+
+
+def locate_directions(tri: HemisphereTriangulation, local_queries,
+                      boundary_tol_rad: float = DEFAULT_BOUNDARY_TOL_RAD) -> tuple[np.ndarray, np.ndarray]:
+    """Measured triangle (Q,) holding each hemisphere-frame query (-1 if outside) and its
+    gnomonic barycentric coordinates (Q, 3), which are >= 0 and sum to 1 for found queries.
+
+    The barycentrics are those of the ray's intersection with the flat triangle, so
+    interpolation with them is linear along great circles through the vertices.
+    """
+    q = as_unit_vectors(local_queries, "local_queries")
+    tol = as_nonnegative_scalar(boundary_tol_rad, "boundary_tol_rad")
+    nq = len(q)
+    found = np.full(nq, -1)
+    bary = np.zeros((nq, 3))
+    if nq == 0:
+        return found, bary
+    _, nearest = tri.tree.query(q)
+    cur = tri.vertex_triangle[nearest]
+    # A vertex outside every measured triangle cannot start a walk: start from triangle 0.
+    cur = np.where(cur < 0, 0, cur)
+    active = np.arange(nq)
+    verts = tri.vertices
+    max_steps = 64 + 4 * int(np.sqrt(len(tri.triangles)))
+    for _ in range(max_steps):
+        if len(active) == 0:
+            break
+        t = cur[active]
+        qa = q[active]
+        a, b, c = (verts[tri.triangles[t, k]] for k in range(3))
+        s = np.stack([det3(qa, b, c), det3(a, qa, c), det3(a, b, qa)], axis=1)
+        k = np.argmin(s, axis=1)
+        smin = s[np.arange(len(t)), k]
+        scale = np.abs(det3(a, b, c))
+        inside = smin >= -_INSIDE_REL_TOL * scale
+        if np.any(inside):
+            ii = active[inside]
+            si = np.clip(s[inside], 0.0, None)
+            found[ii] = t[inside]
+            bary[ii] = si / si.sum(axis=1, keepdims=True)
+        out = ~inside
+        nxt = tri.neighbors[t[out], k[out]]
+        at_edge = nxt < 0
+        if np.any(at_edge):
+            # Beyond a boundary edge: outside the region, unless within tol of the edge
+            # and between its end points (the other two coordinates non-negative).
+            ii = active[out][at_edge]
+            so = s[out][at_edge]
+            ko = k[out][at_edge]
+            tt = t[out][at_edge]
+            e1 = verts[tri.triangles[tt, (ko + 1) % 3]]
+            e2 = verts[tri.triangles[tt, (ko + 2) % 3]]
+            edge_normal = np.linalg.norm(np.cross(e1, e2), axis=1)
+            dist = -so[np.arange(len(ko)), ko] / edge_normal  # sin of the angle beyond the edge
+            so_clip = so.copy()
+            so_clip[np.arange(len(ko)), ko] = 0.0
+            others_ok = np.all(so_clip >= -_INSIDE_REL_TOL * np.abs(det3(*(verts[tri.triangles[tt, j]]
+                                                                            for j in range(3))))[:, None], axis=1)
+            near = (dist <= np.sin(tol)) & others_ok & (so_clip.sum(axis=1) > 0)
+            found[ii[near]] = tt[near]
+            sc = np.clip(so_clip[near], 0.0, None)
+            bary[ii[near]] = sc / sc.sum(axis=1, keepdims=True)
+        moving = np.flatnonzero(out)[~at_edge]
+        cur[active[moving]] = nxt[~at_edge]
+        active = active[moving]
+    else:
+        if len(active):
+            raise RuntimeError(f"point location did not converge for {len(active)} of {nq} queries "
+                               f"within {max_steps} steps; the triangulation is not Delaunay")
+    return found, bary

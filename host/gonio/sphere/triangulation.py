@@ -1,0 +1,118 @@
+"""Spherical Delaunay triangulation of the directions of one hemisphere.
+
+The points (hemisphere frame, z >= 0) all lie on the unit sphere, so their 3-D
+convex hull is their spherical Delaunay triangulation (each facet's circumscribed
+cap is empty), and the outward facet normals are the vertices of their spherical
+Voronoi diagram.  One Qhull run therefore serves the trapezoid rule, the Voronoi
+cells and point location.
+
+Facets whose plane passes on the far side of the origin (offset d < 0 in Qhull's
+n.x + d = 0) are the spherical triangles; together they cover the spherical
+convex hull of the data, the *measured region*.  The others close the hull
+underneath (the "bottom": for data reaching the equator it lies in the plane
+z = 0); they bound the measured region and still supply Voronoi vertices.
+Nothing is extrapolated beyond the measured region.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError, cKDTree
+
+from .checks import as_unit_vectors
+
+# A facet plane this close to the origin has all three vertices on one great
+# circle (the equator, after snapping): zero solid angle, not part of the region.
+_FACET_OFFSET_TOL = 1e-12
+# Hemisphere-frame vectors may dip below z = 0 by round-off only.
+_BELOW_EQUATOR_TOL = 1e-12
+# Qhull folds points closer than ~1e-8 into one; they must be merged before
+# (merge_directions, default tolerance 1e-6 rad).
+MIN_SEPARATION_RAD = 1e-8
+
+
+class DegenerateDirectionsError(ValueError):
+    """The directions span no area: fewer than 4 points, or all on one circle."""
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class HemisphereTriangulation:
+    """Spherical Delaunay triangulation of hemisphere-frame unit vectors (z >= 0)."""
+
+    vertices: np.ndarray         # (N, 3) unit vectors, hemisphere frame
+    triangles: np.ndarray        # (M, 3) vertex indices of the measured triangles, counter-clockwise
+    neighbors: np.ndarray        # (M, 3) triangle across the edge opposite vertex k; -1 on the region boundary
+    hull_simplices: np.ndarray   # (F, 3) every hull facet (measured first), counter-clockwise
+    hull_neighbors: np.ndarray   # (F, 3) facet across the edge opposite vertex k
+    circumcenters: np.ndarray    # (F, 3) Voronoi vertex of each facet (its outward unit normal)
+    vertex_triangle: np.ndarray  # (N,) one measured triangle at each vertex, -1 if none
+    boundary_edges: np.ndarray   # (K, 2) edges of the region boundary, region on the left
+    boundary_triangles: np.ndarray  # (K,) the measured triangle each boundary edge belongs to
+    tree: cKDTree                # of the vertices, for point location
+
+    @property
+    def n_measured(self) -> int:
+        return len(self.triangles)
+
+
+def _plane_through_origin(v: np.ndarray) -> bool:
+    """True if all of v lie (to 1e-9) in one plane through the origin (a great circle)."""
+    _, s, _ = np.linalg.svd(v, full_matrices=False)
+    return s[-1] <= 1e-9 * max(s[0], 1.0)
+
+
+def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
+    """Spherical Delaunay triangulation of hemisphere-frame unit vectors (z >= 0, no duplicates)."""
+    v = as_unit_vectors(local_vectors, "local_vectors")
+    n = len(v)
+    if n and v[:, 2].min() < -_BELOW_EQUATOR_TOL:
+        raise ValueError(f"local_vectors reach z = {v[:, 2].min():.3g}, expected the hemisphere "
+                         "frame (z >= 0); convert with to_hemisphere_frame")
+    if n < 4:
+        raise DegenerateDirectionsError(f"{n} directions span no area; a triangulation needs at least 4 "
+                                        "directions not all on one circle")
+    tree = cKDTree(v)
+    close = tree.query_pairs(2.0 * np.sin(0.5 * MIN_SEPARATION_RAD), output_type="ndarray")
+    if len(close):
+        i, j = close[0]
+        raise ValueError(f"directions {i} and {j} are closer than {MIN_SEPARATION_RAD:g} rad "
+                         f"({len(close)} such pairs); merge repeated directions first (merge_directions)")
+    try:
+        hull = ConvexHull(v)
+    except QhullError as exc:
+        kind = "one great circle" if _plane_through_origin(v) else "one circle"
+        raise DegenerateDirectionsError(f"the {n} directions all lie on {kind} (e.g. a single sweep) and "
+                                        "span no area; a triangulation needs a 2-D coverage") from exc
+    used = np.bincount(hull.simplices.ravel(), minlength=n) > 0
+    if not np.all(used):
+        raise ValueError(f"Qhull left {int(n - used.sum())} of {n} directions out of the triangulation "
+                         "(numerically coincident); merge them with a larger tolerance (merge_directions)")
+    simp = hull.simplices.copy()
+    nbr = hull.neighbors.copy()
+    normal = hull.equations[:, :3]
+    offset = hull.equations[:, 3]
+    # Qhull's vertex order is arbitrary: make every facet counter-clockwise seen from outside.
+    a, b, c = v[simp[:, 0]], v[simp[:, 1]], v[simp[:, 2]]
+    flip = np.einsum("ij,ij->i", np.cross(b - a, c - a), normal) < 0
+    simp[flip, 1], simp[flip, 2] = simp[flip, 2].copy(), simp[flip, 1].copy()
+    nbr[flip, 1], nbr[flip, 2] = nbr[flip, 2].copy(), nbr[flip, 1].copy()
+
+    measured = offset < -_FACET_OFFSET_TOL
+    order = np.concatenate([np.flatnonzero(measured), np.flatnonzero(~measured)])
+    rank = np.empty(len(order), dtype=int)
+    rank[order] = np.arange(len(order))
+    simp, nbr, normal = simp[order], rank[nbr[order]], normal[order]
+    m = int(measured.sum())
+    if m == 0:
+        raise DegenerateDirectionsError(f"the {n} directions enclose no area of the hemisphere")
+    tri = simp[:m]
+    tnbr = np.where(nbr[:m] < m, nbr[:m], -1)
+    vt = np.full(n, -1)
+    vt[tri.ravel()] = np.repeat(np.arange(m), 3)
+    bt, bk = np.nonzero(tnbr < 0)
+    bedges = np.stack([tri[bt, (bk + 1) % 3], tri[bt, (bk + 2) % 3]], axis=1)
+    return HemisphereTriangulation(
+        vertices=v, triangles=tri, neighbors=tnbr, hull_simplices=simp, hull_neighbors=nbr,
+        circumcenters=normal / np.linalg.norm(normal, axis=1)[:, None], vertex_triangle=vt,
+        boundary_edges=bedges, boundary_triangles=bt, tree=tree)

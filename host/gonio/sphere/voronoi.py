@@ -1,0 +1,189 @@
+"""Voronoi solid angles of directions on one hemisphere (eq. 3.6: Psi_i, great-circle distance).
+
+Two constructions that agree to round-off (tests hold them to each other):
+
+* "hull" (default): the Voronoi diagram of the hemisphere's points alone, from the
+  one convex hull that also gives the triangulation.  For a direction x with
+  z >= 0 no mirror image (x, y, -z) of a data point is nearer than its original,
+  so the mirrored construction of REFERENCE.md 7 and "Voronoi diagram of the
+  points, clipped to z >= 0" give the same cells.  Each cell is the fan of
+  triangles (generator, ends of one Voronoi edge), one per Delaunay edge; the
+  few triangles reaching below the equator are clipped there.  Vectorised, one
+  Qhull run of N points (the mirrored construction needs 2N).
+* "scipy": scipy.spatial.SphericalVoronoi of the points and their mirror images
+  (points on the equator are not mirrored and keep half their cell).
+
+Points on one circle (a single meridian sweep, an equator ring; also every set of
+fewer than four points) have no Qhull hull: their cells are lunes between the
+bisector planes of neighbours on the circle, all through the circle's axis, and
+are computed in closed form.
+
+`region="measured"` clips the cells to the spherical convex hull of the data
+instead of the hemisphere, so that a cell never reaches into an unmeasured band.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import SphericalVoronoi
+
+from .checks import as_unit_vectors
+from .locate import locate_directions
+from .polygons import clip_polygons, det3, polygon_solid_angle_sr, triangle_solid_angle_sr
+from .triangulation import DegenerateDirectionsError, HemisphereTriangulation, triangulate_hemisphere
+
+METHODS = ("hull", "scipy")
+REGIONS = ("hemisphere", "measured")
+
+_COPLANAR_TOL = 1e-8   # distance of all points from one plane below which they are "on one circle"
+
+
+def _circle_lunes_sr(points: np.ndarray) -> np.ndarray | None:
+    """Full-sphere Voronoi areas of points that lie on one circle, or None if they do not."""
+    n = len(points)
+    if n == 1:
+        return np.array([4.0 * np.pi])
+    centred = points - points.mean(axis=0)
+    _, s, vt = np.linalg.svd(centred, full_matrices=True)
+    if n >= 3 and s[-1] > _COPLANAR_TOL:
+        return None
+    axis = vt[-1] if n >= 3 else np.cross(points[0], points[1])
+    if n == 2 and np.linalg.norm(axis) < 1e-12:  # antipodal pair: any plane through both
+        axis = np.cross(points[0], [1.0, 0.0, 0.0] if abs(points[0][0]) < 0.9 else [0.0, 1.0, 0.0])
+    axis = axis / np.linalg.norm(axis)
+    e1 = points[0] - axis * (points[0] @ axis)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    psi = np.arctan2(points @ e2, points @ e1)
+    order = np.argsort(psi)
+    gaps = np.diff(np.concatenate([psi[order], psi[order[:1]] + 2.0 * np.pi]))
+    # The bisector of two neighbours on the circle contains the axis: the cell of a
+    # point is the lune spanning half of each adjacent gap, area 2 x dihedral angle.
+    width = 0.5 * (gaps + np.roll(gaps, 1))
+    area = np.empty(n)
+    area[order] = 2.0 * width
+    return area
+
+
+def _mirrored_solid_angles_sr(v: np.ndarray) -> np.ndarray:
+    """Hemisphere cells from the mirrored point set (REFERENCE.md 7), via SphericalVoronoi or lunes."""
+    # A point this close to the equator would nearly coincide with its mirror image:
+    # it counts as on the equator (half cell), an O(1e-8) approximation.
+    eq = v[:, 2] <= _COPLANAR_TOL
+    mirrored = np.vstack([v, v[~eq] * np.array([1.0, 1.0, -1.0])])
+    full = _circle_lunes_sr(mirrored)
+    if full is None:
+        sv = SphericalVoronoi(mirrored, threshold=_COPLANAR_TOL)
+        full = sv.calculate_areas()
+    area = full[:len(v)].copy()
+    area[eq] *= 0.5
+    return area
+
+
+def _fan_triangles(tri: HemisphereTriangulation):
+    """Generator and Voronoi-edge ends of every fan triangle of every cell, counter-clockwise."""
+    simp, nbr, cc = tri.hull_simplices, tri.hull_neighbors, tri.circumcenters
+    f = np.repeat(np.arange(len(simp)), 3)
+    k = np.tile(np.arange(3), len(simp))
+    gen = simp[f, (k + 1) % 3]
+    # Around the generator, the facet across the edge comes before this facet (CCW).
+    return gen, cc[nbr[f, k]], cc[f], nbr[f, k], f
+
+
+def _outside_measured(tri: HemisphereTriangulation) -> np.ndarray:
+    """(F,) True where a facet's Voronoi vertex lies outside the measured region."""
+    nf = len(tri.hull_simplices)
+    m = tri.n_measured
+    out = np.ones(nf, dtype=bool)
+    cc = tri.circumcenters[:m]
+    a, b, c = (tri.vertices[tri.triangles[:, k]] for k in range(3))
+    # Cheap first: a circumcentre inside its own triangle (acute triangle) or in one
+    # of its measured neighbours (an obtuse one) is inside; only the rest walk.
+    own = (det3(cc, b, c) >= 0) & (det3(a, cc, c) >= 0) & (det3(a, b, cc) >= 0)
+    for k in range(3):
+        nb = tri.neighbors[:, k]
+        chk = ~own & (nb >= 0)
+        t = tri.triangles[nb[chk]]
+        p, q, r, x = tri.vertices[t[:, 0]], tri.vertices[t[:, 1]], tri.vertices[t[:, 2]], cc[chk]
+        own[chk] = (det3(x, q, r) >= 0) & (det3(p, x, r) >= 0) & (det3(p, q, x) >= 0)
+    out[:m] = ~own
+    test = np.flatnonzero(~own)
+    if len(test):
+        found, _ = locate_directions(tri, cc[test], boundary_tol_rad=0.0)
+        out[test] = found < 0
+    return out
+
+
+def _boundary_planes(tri: HemisphereTriangulation) -> np.ndarray:
+    """Inward normals of the great circles bounding the measured region (equator once)."""
+    e1 = tri.vertices[tri.boundary_edges[:, 0]]
+    e2 = tri.vertices[tri.boundary_edges[:, 1]]
+    on_eq = (e1[:, 2] == 0.0) & (e2[:, 2] == 0.0)
+    nrm = np.cross(e1[~on_eq], e2[~on_eq])
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    if np.any(on_eq):
+        nrm = np.vstack([nrm, [0.0, 0.0, 1.0]])
+    return nrm
+
+
+def voronoi_solid_angles_sr(tri: HemisphereTriangulation, region: str = "hemisphere") -> np.ndarray:
+    """Voronoi cell solid angles (sr, (N,)) of the triangulation's vertices.
+
+    region="hemisphere": cells clipped at the equator, summing to 2 pi.
+    region="measured": cells clipped to the measured region (the spherical convex hull
+    of the data), summing to its solid angle.
+    """
+    if region not in REGIONS:
+        raise ValueError(f"region = {region!r}, expected one of {REGIONS}")
+    gen, c_prev, c_this, f_prev, f_this = _fan_triangles(tri)
+    p = tri.vertices[gen]
+    if region == "hemisphere":
+        cut = (c_prev[:, 2] < 0) | (c_this[:, 2] < 0)
+        planes = np.array([[0.0, 0.0, 1.0]])
+    else:
+        outside = _outside_measured(tri)
+        cut = outside[f_prev] | outside[f_this]
+        planes = _boundary_planes(tri)
+    area = triangle_solid_angle_sr(p[~cut], c_prev[~cut], c_this[~cut])
+    cells = np.bincount(gen[~cut], weights=area, minlength=len(tri.vertices))
+    if np.any(cut):
+        poly = np.stack([p[cut], c_prev[cut], c_this[cut]], axis=1)
+        count = np.full(len(poly), 3)
+        owner = gen[cut]
+        for nrm in planes:
+            # Only polygons with a vertex beyond this plane change; clip just those.
+            d = np.einsum("rlk,k->rl", poly, nrm)
+            valid = np.arange(poly.shape[1])[None, :] < count[:, None]
+            hit = np.any(valid & (d < 0), axis=1)
+            if not np.any(hit):
+                continue
+            clipped, ccount = clip_polygons(poly[hit], count[hit], nrm)
+            if clipped.shape[1] > poly.shape[1]:
+                poly = np.concatenate([poly, np.zeros((len(poly), clipped.shape[1] - poly.shape[1], 3))], axis=1)
+            poly[hit] = 0.0
+            poly[hit, :clipped.shape[1]] = clipped
+            count[hit] = ccount
+        cells += np.bincount(owner, weights=polygon_solid_angle_sr(poly, count), minlength=len(cells))
+    return cells
+
+
+def hemisphere_solid_angles_sr(local_vectors, method: str = "hull") -> np.ndarray:
+    """Voronoi solid angles (sr, (N,)) of hemisphere-frame unit vectors (z >= 0, merged).
+
+    The cells tile the hemisphere (sum 2 pi to round-off); a point on the equator
+    owns only the upper half of its cell.  Degenerate sets (on one circle, fewer than
+    four points) are handled in closed form with either method.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r}, expected one of {METHODS}")
+    v = as_unit_vectors(local_vectors, "local_vectors")
+    if len(v) == 0:
+        raise ValueError("local_vectors is empty, expected at least one direction in the hemisphere")
+    if method == "hull":
+        try:
+            tri = triangulate_hemisphere(v)
+        except DegenerateDirectionsError:
+            return _mirrored_solid_angles_sr(v)
+        return voronoi_solid_angles_sr(tri, "hemisphere")
+    if v[:, 2].min() < -1e-12:
+        raise ValueError("local_vectors reach below z = 0, expected the hemisphere frame (z >= 0)")
+    return _mirrored_solid_angles_sr(v)
