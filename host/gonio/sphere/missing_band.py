@@ -14,12 +14,16 @@ beyond the edge is modelled from the linear interpolant of the boundary triangle
 
 * M0 (the estimate): constant, f(alpha) = f_b(phi).  Linear in the data, exact for
   a Lambertian; its contribution is integral f_b cos^2(alpha_b) / 2 dphi.
-* M1 (the check): linear in alpha with the interpolant's slope across the edge,
-  f_b + s (alpha - alpha_b), cut off where it reaches zero (the BRTF is >= 0).
+* M1 (the check): linear in alpha with the secant slope of the data over the
+  last stretch of the same width inside the edge, s = (f(alpha_b) -
+  f(alpha_b - delta)) / delta with delta = 90 deg - alpha_b, cut off where the line
+  reaches zero (the BRTF is >= 0): "the BRTF may go on changing as it did".
 
-sigma_missing = |M1 - M0|: the change a linear trend at the edge would make.  A
-lobe that peaks inside the unmeasured band is beyond any extrapolation; `coverage`
-and the edge angles say how much was not measured.
+sigma_missing = |M1 - M0|.  It is zero for a BRTF that is flat at the edge (a
+Lambertian: M0 is then exact), about the error of M0 for cos^n lobes, and still
+of the right size for a lobe peaking right at the edge.  A lobe that peaks inside
+the unmeasured band is beyond any extrapolation; `coverage` and the edge angles
+say how much was not measured.
 
 When the region does not surround the pole (a partial patch), the estimate is the
 boundary's mean value times the unmeasured projected solid angle, with an
@@ -31,9 +35,12 @@ import dataclasses
 
 import numpy as np
 
+from .interpolate import interpolate
 from .triangulation import HemisphereTriangulation
 
 _NODE_STEP_RAD = np.radians(2.0)  # Gauss-Legendre sub-interval in azimuth along an edge
+_MIN_SECANT_RAD = np.radians(0.05)  # shortest secant for the slope of M1
+_SECANT_TOL_RAD = 1e-6  # the secant's inner point lies inside the region; tolerance for round-off
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(6)
 
 
@@ -90,17 +97,16 @@ def _band(tri, p1, p2, phi1, dphi):
     e_alpha = np.stack([ca * np.cos(phi), ca * np.sin(phi), -sa], axis=1)
     t = tri.boundary_triangles[edge]
     m = _triangle_linear_forms(tri, t)               # (R, 3, 3)
-    hsum = m.sum(axis=1)                             # (R, 3)
-    hb = np.einsum("rk,rk->r", hsum, bpt)
-    he = np.einsum("rk,rk->r", hsum, e_alpha)
-    mb = np.einsum("rjk,rk->rj", m, bpt)             # (R, 3)
-    me = np.einsum("rjk,rk->rj", m, e_alpha)
-    lam_b = mb / hb[:, None]                         # value weights at the boundary point
-    lam_s = (me * hb[:, None] - mb * he[:, None]) / (hb * hb)[:, None]   # d/dalpha weights
+    hb = np.einsum("rk,rk->r", m.sum(axis=1), bpt)
+    lam_b = np.einsum("rjk,rk->rj", m, bpt) / hb[:, None]   # value weights at the boundary point
     w0 = lam_b * (0.5 * ca * ca * wphi)[:, None]
     verts = tri.triangles[t]
     weights = np.bincount(verts.ravel(), weights=w0.ravel(), minlength=n)
-    return weights, phi, wphi, alpha_b, lam_b, lam_s, verts
+    # inner point of the secant: delta = band width inward along the meridian (not past the pole)
+    delta = np.clip(0.5 * np.pi - alpha_b, _MIN_SECANT_RAD, None)
+    alpha_q = np.clip(alpha_b - delta, 0.0, None)
+    qpt = np.stack([np.sin(alpha_q) * np.cos(phi), np.sin(alpha_q) * np.sin(phi), np.cos(alpha_q)], axis=1)
+    return weights, phi, wphi, alpha_b, lam_b, verts, qpt, alpha_b - alpha_q
 
 
 def estimate_missing_band(tri: HemisphereTriangulation, values: np.ndarray,
@@ -121,9 +127,10 @@ def estimate_missing_band(tri: HemisphereTriangulation, values: np.ndarray,
     if missing_sr <= 1e-15:
         return MissingBand(0.0, 0.0, np.zeros(n), 0.0, True, 90.0, 90.0, "none: the data reach the equator")
     if abs(winding - 1.0) < 1e-6 and not pole_on_boundary:
-        w0, phi, wphi, alpha_b, lam_b, lam_s, verts = _band(tri, p1, p2, phi1, dphi)
+        w0, phi, wphi, alpha_b, lam_b, verts, qpt, dq = _band(tri, p1, p2, phi1, dphi)
         fb = np.einsum("rj,rj->r", lam_b, values[verts])
-        slope = np.einsum("rj,rj->r", lam_s, values[verts])
+        fq = interpolate(tri, values, qpt, "linear", boundary_tol_rad=_SECANT_TOL_RAD)
+        slope = (fb - fq.filled(0.0)) / dq * ~np.ma.getmaskarray(fq)
         est = float(w0 @ values)
         # M1: linear in alpha from the edge, cut off at its zero (if it has one before 90 deg).
         alpha_e = np.full_like(alpha_b, 0.5 * np.pi)
