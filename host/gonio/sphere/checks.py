@@ -37,7 +37,7 @@ def as_finite_array(values, name: str, shape: tuple | None = None) -> np.ndarray
     if shape is not None and a.shape != shape:
         raise ValueError(f"{name} has shape {a.shape}, expected {shape}")
     if not np.all(np.isfinite(a)):
-        bad = np.unravel_index(int(np.flatnonzero(~np.isfinite(a).ravel())[0]), a.shape)
+        bad = tuple(int(i) for i in np.unravel_index(int(np.flatnonzero(~np.isfinite(a).ravel())[0]), a.shape))
         raise ValueError(f"{name}{list(bad)} = {a[bad]} is not finite, expected finite numbers")
     return a
 

@@ -51,7 +51,8 @@ def _composite_rule(level: int) -> tuple[np.ndarray, np.ndarray]:
         tris = nxt
     all_p, all_w = [], []
     for p0, p1, p2 in tris:
-        jac = abs(np.cross(p1 - p0, p2 - p0))
+        d1, d2 = p1 - p0, p2 - p0
+        jac = abs(d1[0] * d2[1] - d1[1] * d2[0])
         all_p.append(p0 + pts[:, :1] * (p1 - p0) + pts[:, 1:] * (p2 - p0))
         all_w.append(wts * jac)
     return np.concatenate(all_p), np.concatenate(all_w)

@@ -12,6 +12,16 @@ convex hull of the data, the *measured region*.  The others close the hull
 underneath (the "bottom": for data reaching the equator it lies in the plane
 z = 0); they bound the measured region and still supply Voronoi vertices.
 Nothing is extrapolated beyond the measured region.
+
+Qhull only chooses *which* triples form facets; it is run on a copy of the points
+jittered by 1e-10 rad (a fixed seed, so the result is reproducible).  Rig data are
+lat-long grids whose quads are exactly co-circular, and Qhull spends most of its
+time merging such coplanar facets: the jitter roughly halves the time for 1e5
+points.  It only breaks ties -- either diagonal of a co-circular quad is Delaunay
+-- and every geometric quantity (orientation, facet planes, circumcentres) is
+recomputed from the exact points; facets that are degenerate in exact
+coordinates (three points on one great circle, e.g. the equator) are classified
+by their exact plane.
 """
 from __future__ import annotations
 
@@ -27,6 +37,9 @@ from .checks import as_unit_vectors
 _FACET_OFFSET_TOL = 1e-12
 # Hemisphere-frame vectors may dip below z = 0 by round-off only.
 _BELOW_EQUATOR_TOL = 1e-12
+_JITTER_RAD = 1e-10
+_COPLANAR_TOL = 1e-8   # as voronoi.py: rms distance from one plane above which points are 2-D
+_JITTER_SEED = 20261213
 # Qhull folds points closer than ~1e-8 into one; they must be merged before
 # (merge_directions, default tolerance 1e-6 rad).
 MIN_SEPARATION_RAD = 1e-8
@@ -78,8 +91,16 @@ def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
         i, j = close[0]
         raise ValueError(f"directions {i} and {j} are closer than {MIN_SEPARATION_RAD:g} rad "
                          f"({len(close)} such pairs); merge repeated directions first (merge_directions)")
+    # On one circle = in one plane: no area, and the jitter below must not invent one.
+    if np.linalg.svd(v - v.mean(axis=0), compute_uv=False)[-1] <= _COPLANAR_TOL * np.sqrt(n):
+        kind = "one great circle" if _plane_through_origin(v) else "one circle"
+        raise DegenerateDirectionsError(f"the {n} directions all lie on {kind} (e.g. a single sweep) and "
+                                        "span no area; a triangulation needs a 2-D coverage")
+    rng = np.random.default_rng(_JITTER_SEED)
+    jittered = v + _JITTER_RAD * rng.standard_normal(v.shape)
+    jittered /= np.linalg.norm(jittered, axis=1)[:, None]
     try:
-        hull = ConvexHull(v)
+        hull = ConvexHull(jittered)
     except QhullError as exc:
         kind = "one great circle" if _plane_through_origin(v) else "one circle"
         raise DegenerateDirectionsError(f"the {n} directions all lie on {kind} (e.g. a single sweep) and "
@@ -90,13 +111,16 @@ def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
                          "(numerically coincident); merge them with a larger tolerance (merge_directions)")
     simp = hull.simplices.copy()
     nbr = hull.neighbors.copy()
-    normal = hull.equations[:, :3]
-    offset = hull.equations[:, 3]
-    # Qhull's vertex order is arbitrary: make every facet counter-clockwise seen from outside.
+    # Qhull's vertex order is arbitrary: make every facet counter-clockwise seen from
+    # outside (Qhull's outward normal decides), then take its plane from the exact points.
     a, b, c = v[simp[:, 0]], v[simp[:, 1]], v[simp[:, 2]]
-    flip = np.einsum("ij,ij->i", np.cross(b - a, c - a), normal) < 0
+    normal = np.cross(b - a, c - a)
+    flip = np.einsum("ij,ij->i", normal, hull.equations[:, :3]) < 0
     simp[flip, 1], simp[flip, 2] = simp[flip, 2].copy(), simp[flip, 1].copy()
     nbr[flip, 1], nbr[flip, 2] = nbr[flip, 2].copy(), nbr[flip, 1].copy()
+    normal[flip] *= -1.0
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    offset = -np.einsum("ij,ij->i", normal, a)
 
     measured = offset < -_FACET_OFFSET_TOL
     order = np.concatenate([np.flatnonzero(measured), np.flatnonzero(~measured)])
@@ -114,5 +138,5 @@ def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
     bedges = np.stack([tri[bt, (bk + 1) % 3], tri[bt, (bk + 2) % 3]], axis=1)
     return HemisphereTriangulation(
         vertices=v, triangles=tri, neighbors=tnbr, hull_simplices=simp, hull_neighbors=nbr,
-        circumcenters=normal / np.linalg.norm(normal, axis=1)[:, None], vertex_triangle=vt,
+        circumcenters=normal, vertex_triangle=vt,
         boundary_edges=bedges, boundary_triangles=bt, tree=tree)

@@ -34,7 +34,7 @@ from .triangulation import DegenerateDirectionsError, HemisphereTriangulation, t
 METHODS = ("hull", "scipy")
 REGIONS = ("hemisphere", "measured")
 
-_COPLANAR_TOL = 1e-8   # distance of all points from one plane below which they are "on one circle"
+_COPLANAR_TOL = 1e-8   # rms distance from one plane below which points are "on one circle"
 
 
 def _circle_lunes_sr(points: np.ndarray) -> np.ndarray | None:
@@ -43,8 +43,8 @@ def _circle_lunes_sr(points: np.ndarray) -> np.ndarray | None:
     if n == 1:
         return np.array([4.0 * np.pi])
     centred = points - points.mean(axis=0)
-    _, s, vt = np.linalg.svd(centred, full_matrices=True)
-    if n >= 3 and s[-1] > _COPLANAR_TOL:
+    _, s, vt = np.linalg.svd(centred, full_matrices=False)
+    if n >= 3 and s[-1] > _COPLANAR_TOL * np.sqrt(n):
         return None
     axis = vt[-1] if n >= 3 else np.cross(points[0], points[1])
     if n == 2 and np.linalg.norm(axis) < 1e-12:  # antipodal pair: any plane through both
@@ -162,6 +162,7 @@ def voronoi_solid_angles_sr(tri: HemisphereTriangulation, region: str = "hemisph
             poly[hit] = 0.0
             poly[hit, :clipped.shape[1]] = clipped
             count[hit] = ccount
+            poly = poly[:, :max(int(count.max()), 3)]  # keep the padding at the widest polygon
         cells += np.bincount(owner, weights=polygon_solid_angle_sr(poly, count), minlength=len(cells))
     return cells
 
