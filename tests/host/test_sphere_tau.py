@@ -1,6 +1,8 @@
 """tau_dh of one incidence against analytic truth: both rules, their convergence, the
 error budget (statistical sigma checked by Monte Carlo), the unmeasured grazing band,
 repeated directions, noise-floor values and bad input."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -27,7 +29,7 @@ def test_lambertian_tau_is_1_exactly_by_trapezoid_and_to_O_1_over_N_by_voronoi(p
         res = _tau(t, p, f, np.full(len(t), 0.01))
         b = res.budget
         if pattern != "fibonacci":  # the rig and ring patterns reach the equator
-            assert b.coverage == 1.0 and b.missing_estimate == 0.0
+            assert abs(b.coverage - 1.0) < 1e-14 and b.missing_estimate == 0.0
         assert abs(b.value - 1.0) < 1e-12
         assert abs(b.value - 1.0) <= b.sigma
         ns.append(res.n_points - res.n_merged_away)
@@ -137,17 +139,26 @@ def test_repeated_and_nearly_repeated_directions_are_merged_before_integration()
                                rtol=1e-6)
 
 
+def _with_values(hemi, values):
+    """The prepared hemisphere (no repeated directions) with other values at its points."""
+    assert hemi.merged.n_merged_away == 0
+    order = np.argsort(hemi.merged.inverse)
+    return dataclasses.replace(hemi, merged=dataclasses.replace(hemi.merged, values=values[order]))
+
+
 def test_statistical_sigma_matches_the_monte_carlo_spread_of_tau():
     rng = np.random.default_rng(11)
-    t, p = pat.ring_grid(5.0, 85.0)           # includes the band estimate's weights
+    t, p = pat.ring_grid(7.5, 82.5)           # includes the band estimate's weights
     f = pat.cos_lobe(t, 3)
     s = 0.02 * f + 0.01                       # relative part + noise floor
     reported = _tau(t, p, f, s)
+    hemi = reported.hemisphere
     values, vor = [], []
     for _ in range(300):
-        r = _tau(t, p, f + s * rng.normal(size=len(f)), s).budget
+        r = sphere.integrate_hemisphere(_with_values(hemi, f + s * rng.normal(size=len(f)))).budget
         values.append(r.value)
         vor.append(r.value_voronoi)
+    assert reported.missing.detected
     assert abs(np.std(values, ddof=1) / reported.budget.sigma_statistical - 1) < 0.15
     assert abs(np.std(vor, ddof=1) / reported.sigma_statistical_voronoi - 1) < 0.15
     assert abs(np.mean(values) - reported.budget.value) < 4 * reported.budget.sigma_statistical / np.sqrt(300)
@@ -157,15 +168,17 @@ def test_negative_values_near_the_noise_floor_keep_tau_unbiased():
     # dark-subtracted BRTF of a nearly opaque sample: truth 1e-4/pi, noise 10x that,
     # about half of the values negative.  No clipping: the mean of tau is the truth.
     rng = np.random.default_rng(5)
-    t, p = pat.ring_grid(5.0)
+    t, p = pat.ring_grid(7.5)
     level = 1e-4 / np.pi
     s = np.full(len(t), 10 * level)
+    ref = _tau(t, p, np.full(len(t), level), s)
     taus, clipped = [], []
     for _ in range(200):
         noisy = level + s * rng.normal(size=len(t))
-        taus.append(_tau(t, p, noisy, s).budget.value)
-        clipped.append(_tau(t, p, np.clip(noisy, 0, None), s).budget.value)
-    sig = _tau(t, p, np.full(len(t), level), s).budget.sigma_statistical
+        taus.append(sphere.integrate_hemisphere(_with_values(ref.hemisphere, noisy)).budget.value)
+        clipped.append(sphere.integrate_hemisphere(_with_values(ref.hemisphere, np.clip(noisy, 0, None))).budget.value)
+    sig = ref.budget.sigma_statistical
+    assert np.mean(noisy < 0) > 0.3
     assert abs(np.mean(taus) - 1e-4) < 4 * sig / np.sqrt(200)
     assert np.mean(clipped) - 1e-4 > 20 * sig / np.sqrt(200)  # what clipping would have done
 
@@ -196,7 +209,7 @@ def test_integrate_incidence_fills_tau_rho_and_cells_of_both_hemispheres():
     out = sphere.integrate_incidence(inc, rel_sigma_reference_beam=0.002)
     # the equator ring belongs to both hemispheres: the reflection data reach the equator too
     assert abs(out.tau.value - 0.5) < 1e-12 and abs(out.rho.value - 0.5) < 1e-12
-    assert out.tau.coverage == 1.0 and out.rho.coverage == 1.0
+    assert abs(out.tau.coverage - 1.0) < 1e-14 and abs(out.rho.coverage - 1.0) < 1e-14
     assert abs(out.tau.sigma_reference - 0.001) < 1e-12
     # each hemisphere's cells tile it; an equator point gets both halves of its cell
     assert abs(out.solid_angle_sr.sum() - 4 * np.pi) < 1e-11

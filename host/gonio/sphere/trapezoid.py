@@ -10,8 +10,8 @@ With the flat triangle r(s, t) = a + s (b - a) + t (c - a) and x = r / |r|:
 dOmega = det(a, b, c) / |r|^3 ds dt and cos(alpha) = r_z / |r|, so each weight
 is a smooth integral over the unit simplex, done with a collapsed Gauss-Legendre
 product rule (9 points, exact for polynomials of degree 4) on sub-triangles no
-larger than 2.5 deg; the moments' relative error is then below 1e-8 (3e-10 for
-1 deg triangles), far below the O(h^2) error of linear interpolation itself.  The three moments of a triangle are then scaled to add up
+larger than 5 deg; the moments' relative error is then below 2e-7 (3e-10 for
+1 deg triangles, tested), far below the O(h^2) error of linear interpolation.  The three moments of a triangle are then scaled to add up
 to its exact projected solid angle (triangle_cos_moment_sr), so the rule is
 exact for a constant integrand (a Lambertian) to round-off.
 """
@@ -23,7 +23,7 @@ from .polygons import det3, triangle_cos_moment_sr
 from .triangulation import HemisphereTriangulation
 
 _GAUSS_N = 3
-_SUB_EDGE_RAD = np.radians(2.5)   # sub-divide triangles until their edges are below this
+_SUB_EDGE_RAD = np.radians(5.0)   # sub-divide triangles until their edges are below this
 _MAX_LEVEL = 6                    # 4**6 sub-triangles at most (edges up to 160 deg)
 
 
