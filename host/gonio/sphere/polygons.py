@@ -9,6 +9,19 @@ from __future__ import annotations
 import numpy as np
 
 
+def plane_fit(points: np.ndarray, through_origin: bool = False) -> tuple[np.ndarray, float]:
+    """Unit normal and rms distance of the best plane through (N, 3) points (or the origin).
+
+    From the 3 x 3 scatter matrix (einsum, no BLAS call that scales with N: small
+    threaded BLAS calls are slow on a loaded 2-core machine)."""
+    x = points if through_origin else points - points.mean(axis=0)
+    _, vec = np.linalg.eigh(np.einsum("ni,nj->ij", x, x))
+    normal = vec[:, 0]
+    # distances from the fitted plane directly: the smallest eigenvalue itself is only
+    # good to ~1e-16 absolute, i.e. ~1e-8 in distance, but its eigenvector to ~1e-15
+    return normal, float(np.sqrt(np.mean(np.einsum("ni,i->n", x, normal) ** 2)))
+
+
 def det3(a, b, c) -> np.ndarray:
     """a . (b x c) over the last axis."""
     return np.einsum("...k,...k->...", a, np.cross(b, c))

@@ -93,7 +93,8 @@ def _moments(a, b, c, dt, st, w):
     rz = a[:, 2:] + ab[:, 2:] * s + ac[:, 2:] * t
     r2 = rx * rx + ry * ry + rz * rz
     f = rz / (r2 * r2) * (w[None, :] * dt[:, None])                     # (m, P)
-    return f @ lam
+    # three weighted sums instead of f @ lam: a (m, 9) x (9, 3) BLAS call is threaded
+    return np.stack([(f * lam[:, k]).sum(axis=1) for k in range(3)], axis=1)
 
 
 def trapezoid_cos_weights_sr(tri: HemisphereTriangulation) -> np.ndarray:

@@ -31,6 +31,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from .checks import as_unit_vectors
+from .polygons import plane_fit
 
 # A facet plane this close to the origin has all three vertices on one great
 # circle (the equator, after snapping): zero solid angle, not part of the region.
@@ -71,8 +72,7 @@ class HemisphereTriangulation:
 
 def _plane_through_origin(v: np.ndarray) -> bool:
     """True if all of v lie (to 1e-9) in one plane through the origin (a great circle)."""
-    _, s, _ = np.linalg.svd(v, full_matrices=False)
-    return s[-1] <= 1e-9 * max(s[0], 1.0)
+    return plane_fit(v, through_origin=True)[1] <= 1e-9
 
 
 def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
@@ -92,7 +92,7 @@ def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
         raise ValueError(f"directions {i} and {j} are closer than {MIN_SEPARATION_RAD:g} rad "
                          f"({len(close)} such pairs); merge repeated directions first (merge_directions)")
     # On one circle = in one plane: no area, and the jitter below must not invent one.
-    if np.linalg.svd(v - v.mean(axis=0), compute_uv=False)[-1] <= _COPLANAR_TOL * np.sqrt(n):
+    if plane_fit(v)[1] <= _COPLANAR_TOL:
         kind = "one great circle" if _plane_through_origin(v) else "one circle"
         raise DegenerateDirectionsError(f"the {n} directions all lie on {kind} (e.g. a single sweep) and "
                                         "span no area; a triangulation needs a 2-D coverage")

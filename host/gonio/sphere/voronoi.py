@@ -28,7 +28,7 @@ from scipy.spatial import SphericalVoronoi
 
 from .checks import as_unit_vectors
 from .locate import locate_directions
-from .polygons import clip_polygons, det3, polygon_solid_angle_sr, triangle_solid_angle_sr
+from .polygons import clip_polygons, det3, plane_fit, polygon_solid_angle_sr, triangle_solid_angle_sr
 from .triangulation import DegenerateDirectionsError, HemisphereTriangulation, triangulate_hemisphere
 
 METHODS = ("hull", "scipy")
@@ -42,11 +42,12 @@ def _circle_lunes_sr(points: np.ndarray) -> np.ndarray | None:
     n = len(points)
     if n == 1:
         return np.array([4.0 * np.pi])
-    centred = points - points.mean(axis=0)
-    _, s, vt = np.linalg.svd(centred, full_matrices=False)
-    if n >= 3 and s[-1] > _COPLANAR_TOL * np.sqrt(n):
-        return None
-    axis = vt[-1] if n >= 3 else np.cross(points[0], points[1])
+    if n >= 3:
+        axis, rms = plane_fit(points)
+        if rms > _COPLANAR_TOL:
+            return None
+    else:
+        axis = np.cross(points[0], points[1])
     if n == 2 and np.linalg.norm(axis) < 1e-12:  # antipodal pair: any plane through both
         axis = np.cross(points[0], [1.0, 0.0, 0.0] if abs(points[0][0]) < 0.9 else [0.0, 1.0, 0.0])
     axis = axis / np.linalg.norm(axis)
