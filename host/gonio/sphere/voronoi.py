@@ -24,7 +24,7 @@ instead of the hemisphere, so that a cell never reaches into an unmeasured band.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import SphericalVoronoi
+from scipy.spatial import SphericalVoronoi, cKDTree
 
 from .checks import as_unit_vectors
 from .locate import locate_directions
@@ -96,16 +96,20 @@ def _outside_measured(tri: HemisphereTriangulation) -> np.ndarray:
     m = tri.n_measured
     out = np.ones(nf, dtype=bool)
     cc = tri.circumcenters[:m]
-    a, b, c = (tri.vertices[tri.triangles[:, k]] for k in range(3))
     # Cheap first: a circumcentre inside its own triangle (acute triangle) or in one
-    # of its measured neighbours (an obtuse one) is inside; only the rest walk.
-    own = (det3(cc, b, c) >= 0) & (det3(a, cc, c) >= 0) & (det3(a, b, cc) >= 0)
+    # of its measured neighbours (an obtuse one) is inside; only the rest walk.  The
+    # circumcentre of a right triangle (every co-circular quad of a grid) lies on its
+    # diagonal: a relative tolerance keeps round-off from sending those to the walk.
+    def inside(x, t):
+        p, q, r = (tri.vertices[tri.triangles[t, k]] for k in range(3))
+        tol = -1e-12 * np.abs(det3(p, q, r))
+        return (det3(x, q, r) >= tol) & (det3(p, x, r) >= tol) & (det3(p, q, x) >= tol)
+
+    own = inside(cc, np.arange(m))
     for k in range(3):
         nb = tri.neighbors[:, k]
-        chk = ~own & (nb >= 0)
-        t = tri.triangles[nb[chk]]
-        p, q, r, x = tri.vertices[t[:, 0]], tri.vertices[t[:, 1]], tri.vertices[t[:, 2]], cc[chk]
-        own[chk] = (det3(x, q, r) >= 0) & (det3(p, x, r) >= 0) & (det3(p, q, x) >= 0)
+        chk = np.flatnonzero(~own & (nb >= 0))
+        own[chk] = inside(cc[chk], nb[chk])
     out[:m] = ~own
     test = np.flatnonzero(~own)
     if len(test):
@@ -114,16 +118,59 @@ def _outside_measured(tri: HemisphereTriangulation) -> np.ndarray:
     return out
 
 
-def _boundary_planes(tri: HemisphereTriangulation) -> np.ndarray:
-    """Inward normals of the great circles bounding the measured region (equator once)."""
+def _clip_rows(poly, count, rows, normals):
+    """Clip polygons `rows` of the padded batch by one plane each, in place (widening as needed)."""
+    clipped, ccount = clip_polygons(poly[rows], count[rows], normals)
+    if clipped.shape[1] > poly.shape[1]:
+        poly = np.concatenate([poly, np.zeros((len(poly), clipped.shape[1] - poly.shape[1], 3))], axis=1)
+    poly[rows] = 0.0
+    poly[rows, :clipped.shape[1]] = clipped
+    count[rows] = ccount
+    return poly[:, :max(int(count.max()), 3)], count  # keep the padding at the widest polygon
+
+
+def _clip_to_region(tri: HemisphereTriangulation, poly, count, owner):
+    """Clip polygons of the cells of `owner` (already inside z >= 0) to the measured region.
+
+    The region is the intersection of the half-spaces of its boundary edges.  A point
+    of a cell lies within r (the cell's reach) of its generator, so the region's point
+    nearest to it -- and the edge holding that point, whose half-space excludes it --
+    is within 2 r of the generator: only edges that near are tried (k-d tree of edge
+    midpoints), and of those only the ones some vertex actually violates, in rounds,
+    until no polygon has a vertex outside any of its candidate edges.
+    """
     e1 = tri.vertices[tri.boundary_edges[:, 0]]
     e2 = tri.vertices[tri.boundary_edges[:, 1]]
-    on_eq = (e1[:, 2] == 0.0) & (e2[:, 2] == 0.0)
-    nrm = np.cross(e1[~on_eq], e2[~on_eq])
+    off_eq = ~((e1[:, 2] == 0.0) & (e2[:, 2] == 0.0))   # equator edges: z >= 0, done already
+    if not np.any(off_eq) or len(poly) == 0:
+        return poly, count
+    e1, e2 = e1[off_eq], e2[off_eq]
+    nrm = np.cross(e1, e2)
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
-    if np.any(on_eq):
-        nrm = np.vstack([nrm, [0.0, 0.0, 1.0]])
-    return nrm
+    mid = e1 + e2
+    mid /= np.linalg.norm(mid, axis=1)[:, None]
+    half = 0.5 * np.arccos(np.clip(np.einsum("ij,ij->i", e1, e2), -1.0, 1.0)).max()
+    g = tri.vertices[owner]
+    valid = np.arange(poly.shape[1])[None, :] < count[:, None]
+    reach = np.where(valid, np.arccos(np.clip(np.einsum("rlk,rk->rl", poly, g), -1.0, 1.0)), 0.0).max(axis=1)
+    radius = np.minimum(2.0 * reach + half, np.pi)
+    near = cKDTree(mid).query_ball_point(g, 2.0 * np.sin(0.5 * radius))
+    lengths = np.fromiter((len(x) for x in near), dtype=int, count=len(near))
+    pr = np.repeat(np.arange(len(poly)), lengths)                    # pairs (polygon, edge)
+    pe = np.fromiter((e for x in near for e in x), dtype=int, count=int(lengths.sum()))
+    for _ in range(len(e1) + 1):
+        valid = np.arange(poly.shape[1])[None, :] < count[:, None]
+        d = np.einsum("plk,pk->pl", poly[pr], nrm[pe])
+        viol = np.where(valid[pr], d, 0.0).min(axis=1)
+        bad = viol < -1e-15
+        if not np.any(bad):
+            break
+        # one violated edge per polygon per round (the most violated)
+        order = np.lexsort((viol[bad], pr[bad]))
+        rows_all, edges_all = pr[bad][order], pe[bad][order]
+        first = np.concatenate([[True], rows_all[1:] != rows_all[:-1]])
+        poly, count = _clip_rows(poly, count, rows_all[first], nrm[edges_all[first]])
+    return poly, count
 
 
 def voronoi_solid_angles_sr(tri: HemisphereTriangulation, region: str = "hemisphere") -> np.ndarray:
@@ -137,33 +184,23 @@ def voronoi_solid_angles_sr(tri: HemisphereTriangulation, region: str = "hemisph
         raise ValueError(f"region = {region!r}, expected one of {REGIONS}")
     gen, c_prev, c_this, f_prev, f_this = _fan_triangles(tri)
     p = tri.vertices[gen]
-    if region == "hemisphere":
-        cut = (c_prev[:, 2] < 0) | (c_this[:, 2] < 0)
-        planes = np.array([[0.0, 0.0, 1.0]])
-    else:
+    cut = (c_prev[:, 2] < 0) | (c_this[:, 2] < 0)
+    b = tri.vertices[tri.boundary_edges]
+    if region == "measured" and np.all(b[:, :, 2] == 0.0):
+        region = "hemisphere"  # the data reach the equator all round: the region is the hemisphere
+    if region == "measured":
         outside = _outside_measured(tri)
-        cut = outside[f_prev] | outside[f_this]
-        planes = _boundary_planes(tri)
+        cut |= outside[f_prev] | outside[f_this]
     area = triangle_solid_angle_sr(p[~cut], c_prev[~cut], c_this[~cut])
     cells = np.bincount(gen[~cut], weights=area, minlength=len(tri.vertices))
     if np.any(cut):
+        # Fan triangles partition a cell, so clipping them one by one clips the cell.
         poly = np.stack([p[cut], c_prev[cut], c_this[cut]], axis=1)
         count = np.full(len(poly), 3)
         owner = gen[cut]
-        for nrm in planes:
-            # Only polygons with a vertex beyond this plane change; clip just those.
-            d = np.einsum("rlk,k->rl", poly, nrm)
-            valid = np.arange(poly.shape[1])[None, :] < count[:, None]
-            hit = np.any(valid & (d < 0), axis=1)
-            if not np.any(hit):
-                continue
-            clipped, ccount = clip_polygons(poly[hit], count[hit], nrm)
-            if clipped.shape[1] > poly.shape[1]:
-                poly = np.concatenate([poly, np.zeros((len(poly), clipped.shape[1] - poly.shape[1], 3))], axis=1)
-            poly[hit] = 0.0
-            poly[hit, :clipped.shape[1]] = clipped
-            count[hit] = ccount
-            poly = poly[:, :max(int(count.max()), 3)]  # keep the padding at the widest polygon
+        poly, count = clip_polygons(poly, count, np.array([0.0, 0.0, 1.0]))
+        if region == "measured":
+            poly, count = _clip_to_region(tri, poly, count, owner)
         cells += np.bincount(owner, weights=polygon_solid_angle_sr(poly, count), minlength=len(cells))
     return cells
 

@@ -1,0 +1,160 @@
+"""How the sphere numerics of one incidence scale with the number of measured points.
+
+For N = 1e3 .. 2e5 directions in the transmission hemisphere, laid out like the
+rig lays them (detector sweeps along elevation at fixed azimuth, 10x finer along
+a sweep than between sweeps, plus a fine cap of 0.05..0.5 deg rings over a
+narrow peak holding a fifth of the points), it times each stage of the
+reduction of one incidence and their sum:
+
+    prepare    select the hemisphere, merge repeated directions, triangulate (Qhull)
+    areas      Voronoi solid angles of every point (hemisphere cells, sum 2 pi)
+    tau        tau_dh both ways (Voronoi midpoint and trapezoid) with its budget
+    grid       linear resampling onto a 1 x 1 deg theta/phi grid of the hemisphere
+    total      prepare + areas + tau + grid: "one incidence reduced"
+
+Each figure is the median of several runs (wall clock, time.perf_counter).  The
+exponent is the slope of log(total) against log(N) over the upper half of the
+range; N log N over the same range has a slope of about 1.1.  For comparison the
+Voronoi areas are also timed with scipy's SphericalVoronoi on the mirrored set
+(REFERENCE.md 7) up to 5e4 points.
+
+Writes bench/results/reduction_scaling.json and prints a table.  Timings belong
+here, never in tests.  Run: .venv/bin/python bench/reduction_scaling.py [--quick]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import platform
+import time
+
+import numpy as np
+
+from gonio import sphere
+
+SIZES = [1000, 3000, 10000, 30000, 100000, 200000]
+GRID_THETA = np.arange(90.0, 180.0 + 1e-9, 1.0)
+GRID_PHI = np.arange(0.0, 360.0, 1.0)
+
+
+def rig_pattern(n_target: int):
+    """theta_out, phi_out (deg) of ~n_target rig-like directions in the transmission hemisphere."""
+    n_sweeps_pts = int(0.8 * n_target)
+    de = 180.0 / np.sqrt(10.0 * n_sweeps_pts)       # along a sweep
+    da = 10.0 * de                                   # between sweeps
+    e = np.radians(np.arange(-90.0, 90.0 + 1e-9, de))
+    a = np.radians(np.linspace(90.0, 270.0, int(round(180.0 / da)) + 1))  # both equator sweeps
+    E, A = np.meshgrid(e, a, indexing="ij")
+    # lab d = (cos e cos a, cos e sin a, sin e) -> sample (x, y, z) = (Y_lab, Z_lab, X_lab)
+    v = np.stack([np.cos(E) * np.sin(A), np.sin(E), np.cos(E) * np.cos(A)], axis=-1).reshape(-1, 3)
+    # fine cap of rings around a peak at theta 160, phi 40
+    c = np.array([np.sin(np.radians(160)) * np.cos(np.radians(40)),
+                  np.sin(np.radians(160)) * np.sin(np.radians(40)), np.cos(np.radians(160))])
+    e1 = np.cross(c, [0.0, 0.0, 1.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(c, e1)
+    n_cap = n_target - len(v)
+    step = np.sqrt(np.pi * 5.0 ** 2 / max(n_cap, 10))  # rings filling a 5 deg cap
+    pts = [c]
+    for r in np.arange(step, 5.0 + 1e-9, step):
+        k = max(6, int(round(2 * np.pi * r / step)))
+        ang = np.arange(k) * 2 * np.pi / k
+        rr = np.radians(r)
+        pts.append(np.cos(rr) * c + np.sin(rr) * (np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2))
+    v = np.vstack([v] + pts)
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    theta = np.degrees(np.arctan2(np.hypot(v[:, 0], v[:, 1]), v[:, 2]))
+    phi = np.degrees(np.arctan2(v[:, 1], v[:, 0])) % 360.0
+    return theta, phi, v, c
+
+
+def brtf_of(v, c):
+    """A diffuse lobe plus a narrow peak (sigma 1 deg) at c: 1/sr."""
+    cos_a = np.abs(v[:, 2])
+    kappa = 1.0 / np.radians(1.0) ** 2
+    return 0.2 * cos_a ** 0.7 + 5.0 * np.exp(kappa * (v @ c - 1.0))
+
+
+def time_once(theta, phi, f, s):
+    t0 = time.perf_counter()
+    hemi = sphere.prepare_hemisphere(theta, phi, f, s, "transmission")
+    t1 = time.perf_counter()
+    cells = sphere.voronoi_solid_angles_sr(hemi.triangulation, "hemisphere")
+    t2 = time.perf_counter()
+    res = sphere.integrate_hemisphere(hemi, rel_sigma_reference_beam=2e-3, rel_sigma_lamp_reference=1e-3)
+    t3 = time.perf_counter()
+    grid = sphere.resample_hemispheres([hemi], GRID_THETA, GRID_PHI)
+    t4 = time.perf_counter()
+    check = {"cells_sum_minus_2pi": float(cells.sum() - 2 * np.pi), "tau": res.budget.value,
+             "tau_voronoi": res.budget.value_voronoi, "grid_supported": float(grid.supported.mean()),
+             "n_merged_points": int(len(hemi.vectors))}
+    return {"prepare": t1 - t0, "areas": t2 - t1, "tau": t3 - t2, "grid": t4 - t3, "total": t4 - t0}, check
+
+
+def time_scipy_voronoi(theta, phi):
+    v = sphere.unit_vectors_from_angles_deg(theta, phi)
+    loc = sphere.to_hemisphere_frame(v[sphere.hemisphere_mask(v, "transmission")], "transmission")
+    loc = sphere.merge_directions(loc, np.zeros(len(loc)), np.zeros(len(loc))).vectors
+    t0 = time.perf_counter()
+    sphere.hemisphere_solid_angles_sr(loc, method="scipy")
+    return time.perf_counter() - t0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="sizes up to 3e4, fewer repeats")
+    ap.add_argument("--out", default=str(pathlib.Path(__file__).parent / "results" / "reduction_scaling.json"))
+    args = ap.parse_args()
+    sizes = [n for n in SIZES if n <= 30000] if args.quick else SIZES
+    rows = []
+    for n in sizes:
+        theta, phi, v, c = rig_pattern(n)
+        f = brtf_of(v, c)
+        s = 0.005 * f + 1e-4
+        repeats = 7 if n <= 10000 else 5 if n <= 30000 else 3
+        runs = [time_once(theta, phi, f, s) for _ in range(repeats)]
+        med = {k: float(np.median([r[0][k] for r in runs])) for k in runs[0][0]}
+        row = {"n_points": int(len(theta)), "repeats": repeats, "median_s": med, "check": runs[0][1]}
+        if n <= 50000:
+            row["scipy_spherical_voronoi_areas_s"] = float(np.median([time_scipy_voronoi(theta, phi)
+                                                                      for _ in range(3)]))
+        rows.append(row)
+        print(f"{row['n_points']:>7d} pts  prepare {med['prepare']:.3f}  areas {med['areas']:.3f}  "
+              f"tau {med['tau']:.3f}  grid {med['grid']:.3f}  total {med['total']:.3f} s"
+              + (f"   [scipy SphericalVoronoi areas {row['scipy_spherical_voronoi_areas_s']:.3f} s]"
+                 if "scipy_spherical_voronoi_areas_s" in row else ""), flush=True)
+    ns = np.array([r["n_points"] for r in rows], dtype=float)
+    tot = np.array([r["median_s"]["total"] for r in rows])
+    upper = ns >= np.median(ns)
+    slope = float(np.polyfit(np.log(ns[upper]), np.log(tot[upper]), 1)[0])
+    nlogn = float(np.polyfit(np.log(ns[upper]), np.log(ns[upper] * np.log(ns[upper])), 1)[0])
+    per_stage = {k: float(np.polyfit(np.log(ns[upper]), np.log([r["median_s"][k] for r in np.array(rows)[upper]]),
+                                     1)[0]) for k in ("prepare", "areas", "tau", "grid")}
+    at_1e5 = next((r["median_s"]["total"] for r in rows if abs(r["n_points"] - 1e5) < 2e4), None)
+    summary = {
+        "exponent_total_upper_half": slope, "exponent_n_log_n_same_range": nlogn,
+        "exponent_per_stage_upper_half": per_stage, "total_s_at_1e5_points": at_1e5,
+        "budget_s_at_1e5_points": 2.0,
+    }
+    result = {
+        "description": "sphere numerics of one incidence vs number of points (bench/reduction_scaling.py)",
+        "grid": "1 x 1 deg, theta 90..180, phi 0..359",
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
+                    "load_average_at_end": list(os.getloadavg()),
+                    "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS")},
+        "rows": rows, "summary": summary,
+    }
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"exponent of total time (upper half of N): {slope:.2f}  (N log N: {nlogn:.2f}); "
+          f"per stage {', '.join(f'{k} {v:.2f}' for k, v in per_stage.items())}")
+    if at_1e5 is not None:
+        print(f"1e5 points: {at_1e5:.2f} s (budget 2 s); load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
