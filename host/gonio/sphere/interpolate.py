@@ -28,6 +28,7 @@ from scipy.interpolate import CloughTocher2DInterpolator
 
 from .checks import as_finite_array, as_unit_vectors
 from .locate import DEFAULT_BOUNDARY_TOL_RAD, locate_directions
+from .spatial_order import z_order
 from .triangulation import HemisphereTriangulation
 
 METHODS = ("linear", "smooth")
@@ -41,20 +42,6 @@ def _support(tri: HemisphereTriangulation, q, boundary_tol_rad, max_edge_rad):
         cosmin = np.min(np.einsum("qkj,qkj->qk", v, np.roll(v, 1, axis=1)), axis=1)
         ok &= cosmin >= np.cos(max_edge_rad)
     return t, bary, ok
-
-
-def _morton_order(uv: np.ndarray) -> np.ndarray:
-    """Order of 2-D points along a Z-order curve: scipy's simplex search walks from the
-    previous query's triangle, so spatially coherent queries keep every walk short."""
-    q = np.clip(((uv + 1.0) * 0.5 * 65535.0).astype(np.uint64), 0, 65535)
-
-    def spread(x):
-        x = (x | (x << np.uint64(8))) & np.uint64(0x00FF00FF)
-        x = (x | (x << np.uint64(4))) & np.uint64(0x0F0F0F0F)
-        x = (x | (x << np.uint64(2))) & np.uint64(0x33333333)
-        return (x | (x << np.uint64(1))) & np.uint64(0x55555555)
-
-    return np.argsort(spread(q[:, 0]) | (spread(q[:, 1]) << np.uint64(1)), kind="stable")
 
 
 def stereographic(local_vectors) -> np.ndarray:
@@ -78,7 +65,7 @@ def interpolate(tri: HemisphereTriangulation, values, local_queries, method: str
     if method == "smooth" and len(idx):
         ct = CloughTocher2DInterpolator(stereographic(tri.vertices), f, fill_value=np.nan)
         uv = stereographic(q[idx])
-        order = _morton_order(uv)
+        order = z_order(uv)  # scipy's simplex search walks from the previous query's triangle
         sm = np.empty(len(idx))
         sm[order] = ct(uv[order])
         inside_planar = np.isfinite(sm)

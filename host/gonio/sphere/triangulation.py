@@ -32,6 +32,7 @@ from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from .checks import as_unit_vectors
 from .polygons import plane_fit
+from .spatial_order import z_order
 
 # A facet plane this close to the origin has all three vertices on one great
 # circle (the equator, after snapping): zero solid angle, not part of the region.
@@ -99,17 +100,20 @@ def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
     rng = np.random.default_rng(_JITTER_SEED)
     jittered = v + _JITTER_RAD * rng.standard_normal(v.shape)
     jittered /= np.linalg.norm(jittered, axis=1)[:, None]
+    # Qhull is fed the points in Z-order of their stereographic image (faster, same hull).
+    order = z_order(jittered[:, :2] / (1.0 + jittered[:, 2:3]))
     try:
-        hull = ConvexHull(jittered)
+        hull = ConvexHull(jittered[order])
     except QhullError as exc:
         kind = "one great circle" if _plane_through_origin(v) else "one circle"
         raise DegenerateDirectionsError(f"the {n} directions all lie on {kind} (e.g. a single sweep) and "
                                         "span no area; a triangulation needs a 2-D coverage") from exc
-    used = np.bincount(hull.simplices.ravel(), minlength=n) > 0
+    hull_simplices = order[hull.simplices]
+    used = np.bincount(hull_simplices.ravel(), minlength=n) > 0
     if not np.all(used):
         raise ValueError(f"Qhull left {int(n - used.sum())} of {n} directions out of the triangulation "
                          "(numerically coincident); merge them with a larger tolerance (merge_directions)")
-    simp = hull.simplices.copy()
+    simp = hull_simplices
     nbr = hull.neighbors.copy()
     # Qhull's vertex order is arbitrary: make every facet counter-clockwise seen from
     # outside (Qhull's outward normal decides), then take its plane from the exact points.
