@@ -13,9 +13,9 @@ import dataclasses
 import numpy as np
 
 from .checks import as_finite_array
-from .directions import (DEFAULT_EQUATOR_TOL_RAD, REFLECTION, SIDES, TRANSMISSION, hemisphere_mask,
+from .directions import (DEFAULT_EQUATOR_TOL_RAD, SIDES, hemisphere_mask,
                          to_hemisphere_frame, unit_vectors_from_angles_deg)
-from .hemisphere import Hemisphere, prepare_hemisphere
+from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere
 from .interpolate import interpolate
 from .locate import DEFAULT_BOUNDARY_TOL_RAD
 from .merge import DEFAULT_MERGE_TOL_RAD
@@ -93,9 +93,8 @@ def resample_to_grid(theta_out_deg, phi_out_deg, values, theta_grid_deg, phi_gri
         try:
             hemis.append(prepare_hemisphere(theta_out_deg, phi_out_deg, v, s, side,
                                             merge_tol_rad=merge_tol_rad, equator_tol_rad=equator_tol_rad))
-        except ValueError as exc:
-            if "no direction in the" not in str(exc):
-                raise
+        except EmptyHemisphereError:
+            pass  # that side of the grid stays masked
     return resample_hemispheres(hemis, theta_grid_deg, phi_grid_deg, method=method,
                                 boundary_tol_rad=boundary_tol_rad, max_edge_deg=max_edge_deg,
                                 equator_tol_rad=equator_tol_rad)

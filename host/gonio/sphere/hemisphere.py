@@ -17,6 +17,10 @@ from .merge import DEFAULT_MERGE_TOL_RAD, MergedDirections, merge_directions
 from .triangulation import DegenerateDirectionsError, HemisphereTriangulation, triangulate_hemisphere
 
 
+class EmptyHemisphereError(ValueError):
+    """No measured direction lies in the requested hemisphere."""
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Hemisphere:
     """The merged, triangulated data of one hemisphere (hemisphere frame, z = cos alpha >= 0)."""
@@ -59,7 +63,7 @@ def prepare_hemisphere(theta_out_deg, phi_out_deg, values, sigma, side: str, *,
     v = unit_vectors_from_angles_deg(t, p)
     sel = np.flatnonzero(hemisphere_mask(v, side, equator_tol_rad))
     if len(sel) == 0:
-        raise ValueError(f"no direction in the {side} hemisphere (theta_out "
+        raise EmptyHemisphereError(f"no direction in the {side} hemisphere (theta_out "
                          f"{'>= 90' if side == 'transmission' else '<= 90'} deg) among {len(t)} points")
     local = to_hemisphere_frame(v[sel], side, equator_tol_rad)
     merged = merge_directions(local, x[sel], s[sel], merge_tol_rad)

@@ -32,7 +32,7 @@ import numpy as np
 from ..reduced import IncidenceBRTF, TauBudget
 from .checks import as_nonnegative_scalar
 from .directions import REFLECTION, SIDES, TRANSMISSION, DEFAULT_EQUATOR_TOL_RAD
-from .hemisphere import Hemisphere, prepare_hemisphere
+from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere
 from .merge import DEFAULT_MERGE_TOL_RAD
 from .missing_band import MissingBand, estimate_missing_band
 from .trapezoid import trapezoid_cos_weights_sr
@@ -141,11 +141,9 @@ def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float =
         try:
             hemi = prepare_hemisphere(inc.theta_out_deg, inc.phi_out_deg, inc.brtf, inc.sigma, side,
                                       merge_tol_rad=merge_tol_rad, equator_tol_rad=equator_tol_rad)
-        except ValueError as exc:
-            if "no direction in the" in str(exc):
-                out["tau" if side == TRANSMISSION else "rho"] = None
-                continue
-            raise
+        except EmptyHemisphereError:
+            out["tau" if side == TRANSMISSION else "rho"] = None
+            continue
         res = integrate_hemisphere(hemi, rel_sigma_reference_beam=rel_sigma_reference_beam,
                                    rel_sigma_lamp_reference=rel_sigma_lamp_reference)
         out["tau" if side == TRANSMISSION else "rho"] = res.budget

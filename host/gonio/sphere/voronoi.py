@@ -170,6 +170,8 @@ def _clip_to_region(tri: HemisphereTriangulation, poly, count, owner):
         rows_all, edges_all = pr[bad][order], pe[bad][order]
         first = np.concatenate([[True], rows_all[1:] != rows_all[:-1]])
         poly, count = _clip_rows(poly, count, rows_all[first], nrm[edges_all[first]])
+    else:  # each round removes a violated edge for good; more rounds than edges cannot happen
+        raise RuntimeError("clipping Voronoi cells to the measured region did not converge")
     return poly, count
 
 
