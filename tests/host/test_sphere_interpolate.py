@@ -140,3 +140,28 @@ def test_interpolation_refuses_bad_input():
         sphere.resample_hemispheres([tri], [90.0], [0.0])
     with pytest.raises(ValueError, match="not finite"):
         sphere.resample_hemispheres([hemi], [np.nan], [0.0])
+
+
+def test_point_location_agrees_with_a_brute_force_search():
+    rng = np.random.default_rng(8)
+    v = rng.normal(size=(3000, 3))
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    v[:, 2] = np.abs(v[:, 2])
+    tri = sphere.triangulate_hemisphere(v)
+    q = rng.normal(size=(500, 3))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    q[:, 2] = np.abs(q[:, 2])
+    found, bary = sphere.locate_directions(tri, q, boundary_tol_rad=0.0)
+    a, b, c = (tri.vertices[tri.triangles[:, k]] for k in range(3))
+    for i in range(len(q)):
+        s = np.stack([np.einsum("k,mk->m", q[i], np.cross(b, c)), np.einsum("k,mk->m", q[i], np.cross(c, a)),
+                      np.einsum("k,mk->m", q[i], np.cross(a, b))], axis=1)
+        inside = np.flatnonzero(np.all(s >= -1e-14, axis=1))
+        if found[i] < 0:
+            assert len(inside) == 0
+        else:
+            assert found[i] in inside
+            np.testing.assert_allclose(bary[i].sum(), 1.0, rtol=1e-14)
+            x = bary[i] @ tri.vertices[tri.triangles[found[i]]]
+            assert np.linalg.norm(np.cross(x, q[i])) < 1e-12 * np.linalg.norm(x)  # on the query's ray
+    assert np.sum(found < 0) > 0  # random directions near the equator fall outside the data's hull

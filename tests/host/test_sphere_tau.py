@@ -235,3 +235,15 @@ def test_bad_input_is_refused_naming_what_was_wrong():
     a = np.arange(0.0, 90.01, 1.0)                # a single meridian sweep spans no area
     with pytest.raises(sphere.DegenerateDirectionsError, match="one great circle"):
         sphere.tau_dh(180 - a, np.full(len(a), 20.0), np.ones(len(a)), np.ones(len(a)))
+
+
+def test_repeated_points_share_their_merged_cell_in_the_incidence():
+    t, p = pat.ring_grid(10.0)
+    t2, p2 = np.concatenate([t, t[:5]]), np.concatenate([p, p[:5]])
+    f = np.full(len(t2), 0.3)
+    out = sphere.integrate_incidence(IncidenceBRTF(0.0, 0.0, t2, p2, f, 0.01 * f), sides=("transmission",))
+    single = sphere.integrate_incidence(IncidenceBRTF(0.0, 0.0, t, p, f[:len(t)], 0.01 * f[:len(t)]),
+                                        sides=("transmission",))
+    np.testing.assert_allclose(out.solid_angle_sr[:5], 0.5 * single.solid_angle_sr[:5], rtol=1e-12)
+    np.testing.assert_allclose(out.solid_angle_sr[len(t):], out.solid_angle_sr[:5], rtol=1e-12)
+    assert abs(out.solid_angle_sr.sum() - 2 * np.pi) < 1e-12
