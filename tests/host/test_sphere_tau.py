@@ -89,11 +89,11 @@ def test_data_to_85_deg_lambertian_band_is_detected_and_corrected_within_its_sig
     f = np.full(len(t), 1 / np.pi)
     res = _tau(t, p, f, np.full(len(t), 0.001))
     b = res.budget
-    # without the band: -cos^2(85 deg) = -0.76 %; cells stretched to the equator: +0.5..0.7 %
+    # without the band: -cos^2(85 deg) = -0.76 %; cells stretched to the equator: +0.76 % on this 1 deg grid (REFERENCE: +0.7 %)
     assert abs(b.value_trapezoid - (1 - np.cos(np.radians(85)) ** 2)) < 1e-5
     loc = res.hemisphere.vectors
     stretched = np.sum(f[0] * loc[:, 2] * sphere.hemisphere_solid_angles_sr(loc))
-    assert 0.004 < stretched - 1.0 < 0.008
+    assert 0.0070 < stretched - 1.0 < 0.0080
     assert res.missing.detected and res.missing.surrounds_pole
     assert 84.9 < res.missing.edge_alpha_min_deg <= res.missing.edge_alpha_max_deg < 85.0 + 1e-9
     assert abs(b.coverage - np.sin(np.radians(85)) ** 2) < 1e-5

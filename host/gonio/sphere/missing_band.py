@@ -6,7 +6,8 @@ grazing band when the data stop at, say, 85 deg from the normal -- is estimated
 here from the data at the boundary and reported with its own uncertainty; it is
 never folded silently into the sums.  (Stretching the outer Voronoi cells to the
 equator instead, as a hemisphere Voronoi sum does, biases a Lambertian by
-+0.5..0.7 % for data to 85 deg; leaving the band out biases it by -0.76 %.)
++0.68 % (5 deg grid) to +0.76 % (1 deg grid) for data to 85 deg; leaving the band
+out biases it by -0.76 %.)
 
 When the region surrounds the pole its boundary is a closed chain of great-circle
 arcs seen once from every azimuth, alpha_b(phi).  Along each meridian the BRTF
