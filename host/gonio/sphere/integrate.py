@@ -110,14 +110,24 @@ def hemisphere_integral(theta_out_deg, phi_out_deg, brtf, sigma, side: str, *,
                                 rel_sigma_lamp_reference=rel_sigma_lamp_reference)
 
 
-def tau_dh(theta_out_deg, phi_out_deg, brtf, sigma, **options) -> TauBudget:
-    """Direct-hemispherical transmittance of one incidence (points with theta_out >= 90 deg used)."""
-    return hemisphere_integral(theta_out_deg, phi_out_deg, brtf, sigma, TRANSMISSION, **options).budget
+def tau_dh(theta_out_deg, phi_out_deg, brtf, sigma, *, rel_sigma_reference_beam: float = 0.0,
+           rel_sigma_lamp_reference: float = 0.0, merge_tol_rad: float = DEFAULT_MERGE_TOL_RAD,
+           equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD) -> TauBudget:
+    """Direct-hemispherical transmittance of one incidence (the points with theta_out >= 90 deg)."""
+    return hemisphere_integral(theta_out_deg, phi_out_deg, brtf, sigma, TRANSMISSION,
+                               rel_sigma_reference_beam=rel_sigma_reference_beam,
+                               rel_sigma_lamp_reference=rel_sigma_lamp_reference,
+                               merge_tol_rad=merge_tol_rad, equator_tol_rad=equator_tol_rad).budget
 
 
-def rho_dh(theta_out_deg, phi_out_deg, brtf, sigma, **options) -> TauBudget:
-    """Direct-hemispherical reflectance of one incidence (points with theta_out <= 90 deg used)."""
-    return hemisphere_integral(theta_out_deg, phi_out_deg, brtf, sigma, REFLECTION, **options).budget
+def rho_dh(theta_out_deg, phi_out_deg, brtf, sigma, *, rel_sigma_reference_beam: float = 0.0,
+           rel_sigma_lamp_reference: float = 0.0, merge_tol_rad: float = DEFAULT_MERGE_TOL_RAD,
+           equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD) -> TauBudget:
+    """Direct-hemispherical reflectance of one incidence (the points with theta_out <= 90 deg)."""
+    return hemisphere_integral(theta_out_deg, phi_out_deg, brtf, sigma, REFLECTION,
+                               rel_sigma_reference_beam=rel_sigma_reference_beam,
+                               rel_sigma_lamp_reference=rel_sigma_lamp_reference,
+                               merge_tol_rad=merge_tol_rad, equator_tol_rad=equator_tol_rad).budget
 
 
 def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float = 0.0,
