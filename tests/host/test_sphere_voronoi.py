@@ -76,7 +76,8 @@ def test_points_on_the_equator_own_half_of_their_cell():
     np.testing.assert_allclose(cells[1:], (2 * np.pi - pole) / 4, atol=1e-13)
 
 
-@pytest.mark.parametrize("case", ["meridian sweep through the pole", "equator ring", "one point",
+@pytest.mark.parametrize("case", ["meridian sweep through the pole", "tilted single rig sweep", "equator ring",
+                                  "one point",
                                   "one point on the equator", "two points", "three points"])
 @pytest.mark.parametrize("method", ["hull", "scipy"])
 def test_degenerate_sets_on_one_circle_or_tiny_still_tile_the_hemisphere(case, method):
@@ -84,6 +85,8 @@ def test_degenerate_sets_on_one_circle_or_tiny_still_tile_the_hemisphere(case, m
         a = np.arange(0.0, 90.01, 0.5)
         t = np.concatenate([180 - a, 180 - a[1:]])
         p = np.concatenate([np.full(len(a), 30.0), np.full(len(a) - 1, 210.0)])
+    elif case == "tilted single rig sweep":  # one elevation sweep at lab azimuth 150: a great circle
+        t, p = pat.rig_sweeps(0.5, 1.0, azim_range_deg=(150.0, 150.0))
     elif case == "equator ring":
         p = np.arange(0.0, 360.0, 7.0)
         t = np.full(len(p), 90.0)
