@@ -12,9 +12,13 @@ reduction of one incidence and their sum:
     grid       linear resampling onto a 1 x 1 deg theta/phi grid of the hemisphere
     total      prepare + areas + tau + grid: "one incidence reduced"
 
-Each figure is the median of several runs (wall clock, time.perf_counter).  The
-exponent is the slope of log(total) against log(N) over the upper half of the
-range; N log N over the same range has a slope of about 1.1.  For comparison the
+Each figure is the median of several runs, as wall-clock time (time.perf_counter)
+and as CPU time of this process (time.process_time).  The machine is shared (2
+cores; other jobs' compilers and emulators come and go), so wall time swings by
+2-3x with the load; CPU time, with the hot paths single-threaded, stays close to
+what an idle machine's wall clock would show and is the figure to hold against
+the budget.  The exponent is the slope of log(total) against log(N) over the
+upper half of the range; N log N over the same range has a slope of about 1.1.  For comparison the
 Voronoi areas are also timed with scipy's SphericalVoronoi on the mirrored set
 (REFERENCE.md 7) up to 5e4 points.
 
@@ -77,20 +81,25 @@ def brtf_of(v, c):
     return 0.2 * cos_a ** 0.7 + 5.0 * np.exp(kappa * (v @ c - 1.0))
 
 
+def _now():
+    return np.array([time.perf_counter(), time.process_time()])
+
+
 def time_once(theta, phi, f, s):
-    t0 = time.perf_counter()
+    t0 = _now()
     hemi = sphere.prepare_hemisphere(theta, phi, f, s, "transmission")
-    t1 = time.perf_counter()
+    t1 = _now()
     cells = sphere.voronoi_solid_angles_sr(hemi.triangulation, "hemisphere")
-    t2 = time.perf_counter()
+    t2 = _now()
     res = sphere.integrate_hemisphere(hemi, rel_sigma_reference_beam=2e-3, rel_sigma_lamp_reference=1e-3)
-    t3 = time.perf_counter()
+    t3 = _now()
     grid = sphere.resample_hemispheres([hemi], GRID_THETA, GRID_PHI)
-    t4 = time.perf_counter()
+    t4 = _now()
     check = {"cells_sum_minus_2pi": float(cells.sum() - 2 * np.pi), "tau": res.budget.value,
              "tau_voronoi": res.budget.value_voronoi, "grid_supported": float(grid.supported.mean()),
              "n_merged_points": int(len(hemi.vectors))}
-    return {"prepare": t1 - t0, "areas": t2 - t1, "tau": t3 - t2, "grid": t4 - t3, "total": t4 - t0}, check
+    wall = {"prepare": t1 - t0, "areas": t2 - t1, "tau": t3 - t2, "grid": t4 - t3, "total": t4 - t0}
+    return {k: float(v[0]) for k, v in wall.items()}, {k: float(v[1]) for k, v in wall.items()}, check
 
 
 def time_scipy_voronoi(theta, phi):
@@ -116,26 +125,34 @@ def main():
         repeats = 7 if n <= 10000 else 5 if n <= 30000 else 3
         runs = [time_once(theta, phi, f, s) for _ in range(repeats)]
         med = {k: float(np.median([r[0][k] for r in runs])) for k in runs[0][0]}
-        row = {"n_points": int(len(theta)), "repeats": repeats, "median_s": med, "check": runs[0][1]}
+        cpu = {k: float(np.median([r[1][k] for r in runs])) for k in runs[0][1]}
+        row = {"n_points": int(len(theta)), "repeats": repeats, "median_s": med, "median_cpu_s": cpu,
+               "check": runs[0][2]}
         if n <= 50000:
             row["scipy_spherical_voronoi_areas_s"] = float(np.median([time_scipy_voronoi(theta, phi)
                                                                       for _ in range(3)]))
         rows.append(row)
         print(f"{row['n_points']:>7d} pts  prepare {med['prepare']:.3f}  areas {med['areas']:.3f}  "
-              f"tau {med['tau']:.3f}  grid {med['grid']:.3f}  total {med['total']:.3f} s"
+              f"tau {med['tau']:.3f}  grid {med['grid']:.3f}  total {med['total']:.3f} s  "
+              f"(cpu {cpu['total']:.3f} s)"
               + (f"   [scipy SphericalVoronoi areas {row['scipy_spherical_voronoi_areas_s']:.3f} s]"
                  if "scipy_spherical_voronoi_areas_s" in row else ""), flush=True)
     ns = np.array([r["n_points"] for r in rows], dtype=float)
     tot = np.array([r["median_s"]["total"] for r in rows])
+    tot_cpu = np.array([r["median_cpu_s"]["total"] for r in rows])
     upper = ns >= np.median(ns)
     slope = float(np.polyfit(np.log(ns[upper]), np.log(tot[upper]), 1)[0])
+    slope_cpu = float(np.polyfit(np.log(ns[upper]), np.log(tot_cpu[upper]), 1)[0])
     nlogn = float(np.polyfit(np.log(ns[upper]), np.log(ns[upper] * np.log(ns[upper])), 1)[0])
-    per_stage = {k: float(np.polyfit(np.log(ns[upper]), np.log([r["median_s"][k] for r in np.array(rows)[upper]]),
-                                     1)[0]) for k in ("prepare", "areas", "tau", "grid")}
+    per_stage = {k: float(np.polyfit(np.log(ns[upper]),
+                                     np.log([r["median_cpu_s"][k] for r in np.array(rows)[upper]]), 1)[0])
+                 for k in ("prepare", "areas", "tau", "grid")}
     at_1e5 = next((r["median_s"]["total"] for r in rows if abs(r["n_points"] - 1e5) < 2e4), None)
+    cpu_1e5 = next((r["median_cpu_s"]["total"] for r in rows if abs(r["n_points"] - 1e5) < 2e4), None)
     summary = {
-        "exponent_total_upper_half": slope, "exponent_n_log_n_same_range": nlogn,
-        "exponent_per_stage_upper_half": per_stage, "total_s_at_1e5_points": at_1e5,
+        "exponent_total_upper_half": slope, "exponent_total_cpu_upper_half": slope_cpu,
+        "exponent_n_log_n_same_range": nlogn, "cpu_s_at_1e5_points": cpu_1e5,
+        "exponent_per_stage_cpu_upper_half": per_stage, "total_s_at_1e5_points": at_1e5,
         "budget_s_at_1e5_points": 2.0,
     }
     result = {
@@ -149,10 +166,11 @@ def main():
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"exponent of total time (upper half of N): {slope:.2f}  (N log N: {nlogn:.2f}); "
-          f"per stage {', '.join(f'{k} {v:.2f}' for k, v in per_stage.items())}")
+    print(f"exponent of total time (upper half of N): wall {slope:.2f}, cpu {slope_cpu:.2f}  (N log N: {nlogn:.2f}); "
+          f"cpu per stage {', '.join(f'{k} {v:.2f}' for k, v in per_stage.items())}")
     if at_1e5 is not None:
-        print(f"1e5 points: {at_1e5:.2f} s (budget 2 s); load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+        print(f"1e5 points: wall {at_1e5:.2f} s, cpu {cpu_1e5:.2f} s (budget 2 s); "
+              f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print(f"wrote {out}")
 
 
