@@ -77,7 +77,7 @@ def test_points_on_the_equator_own_half_of_their_cell():
 
 
 @pytest.mark.parametrize("case", ["meridian sweep through the pole", "tilted single rig sweep", "equator ring",
-                                  "one point",
+                                  "small-circle ring at 40 deg", "small circle in a vertical plane", "one point",
                                   "one point on the equator", "two points", "three points"])
 @pytest.mark.parametrize("method", ["hull", "scipy"])
 def test_degenerate_sets_on_one_circle_or_tiny_still_tile_the_hemisphere(case, method):
@@ -87,6 +87,14 @@ def test_degenerate_sets_on_one_circle_or_tiny_still_tile_the_hemisphere(case, m
         p = np.concatenate([np.full(len(a), 30.0), np.full(len(a) - 1, 210.0)])
     elif case == "tilted single rig sweep":  # one elevation sweep at lab azimuth 150: a great circle
         t, p = pat.rig_sweeps(0.5, 1.0, azim_range_deg=(150.0, 150.0))
+    elif case == "small-circle ring at 40 deg":  # coplanar, its mirror image is a second circle
+        p = np.arange(0.0, 360.0, 9.0)
+        t = np.full(len(p), 140.0)
+    elif case == "small circle in a vertical plane":  # mirrors onto itself: one circle, lunes
+        ang = np.radians(np.arange(-85.0, 85.01, 5.0))
+        x = np.full(len(ang), 0.5)
+        v = np.stack([x, np.sqrt(0.75) * np.sin(ang), -np.sqrt(0.75) * np.cos(ang)], axis=1)
+        t, p = pat.vectors_to_angles(v)
     elif case == "equator ring":
         p = np.arange(0.0, 360.0, 7.0)
         t = np.full(len(p), 90.0)
