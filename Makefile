@@ -8,6 +8,8 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 APT_PACKAGES := clang libclang-rt-14-dev gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 FUZZ_SECONDS ?= 60
+# small threaded BLAS calls stall on a loaded 2-core machine (scipy Delaunay.transform: 8 s vs 16 ms)
+export OPENBLAS_NUM_THREADS := 1
 
 .PHONY: demo test venv sil firmware-tests fuzz pytest deps bench docs check-docs clean
 

@@ -15,8 +15,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
 from pathlib import Path
+
+# before numpy loads: threaded BLAS makes small calls crawl on a busy few-core machine
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from . import __version__
 

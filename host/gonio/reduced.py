@@ -26,7 +26,7 @@ class TauBudget:
     sigma_missing: float = 0.0   # estimated contribution of directions not measured
     value_voronoi: float = float("nan")
     value_trapezoid: float = float("nan")
-    missing_estimate: float = 0.0  # added to value, from the unmeasured band
+    missing_estimate: float = 0.0  # included in value: the estimated contribution of the unmeasured band
     coverage: float = 1.0        # fraction of the hemisphere's projected solid angle measured
 
     @property
@@ -47,8 +47,8 @@ class IncidenceBRTF:
     brtf: np.ndarray             # (N,) 1/sr
     sigma: np.ndarray            # (N,) 1/sr, statistical one-sigma per point
     solid_angle_sr: np.ndarray | None = None  # (N,) Voronoi cell of each point in its hemisphere
-    tau: TauBudget | None = None  # transmission hemisphere (theta_out > 90)
-    rho: TauBudget | None = None  # reflection hemisphere (theta_out < 90)
+    tau: TauBudget | None = None  # transmission hemisphere (theta_out >= 90)
+    rho: TauBudget | None = None  # reflection hemisphere (theta_out <= 90)
 
     def __post_init__(self):
         for name in ("theta_out_deg", "phi_out_deg", "brtf", "sigma"):
@@ -64,8 +64,9 @@ class IncidenceBRTF:
 
     @property
     def transmission(self) -> np.ndarray:
-        """Mask of the points in the transmission hemisphere."""
-        return self.theta_out_deg > 90.0
+        """Mask of the points in the transmission hemisphere (the equator, theta_out = 90,
+        belongs to both hemispheres, as in gonio.sphere)."""
+        return self.theta_out_deg >= 90.0
 
     def directions(self) -> np.ndarray:
         """(N, 3) unit vectors x_out in the sample frame."""

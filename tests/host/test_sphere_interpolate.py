@@ -3,7 +3,7 @@ in the stereographic plane) and resampling onto theta/phi grids with a support m
 import numpy as np
 import pytest
 
-import sphere_patterns as pat
+from . import sphere_patterns as pat
 from gonio import sphere
 
 

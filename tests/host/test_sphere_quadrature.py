@@ -3,7 +3,7 @@ missing-band estimate's geometry, against exact spherical formulas."""
 import numpy as np
 import pytest
 
-import sphere_patterns as pat
+from . import sphere_patterns as pat
 from gonio import sphere
 from gonio.sphere import trapezoid as tz
 from gonio.sphere.polygons import triangle_cos_moment_sr, triangle_solid_angle_sr

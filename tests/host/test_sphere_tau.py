@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-import sphere_patterns as pat
+from . import sphere_patterns as pat
 from gonio import sphere
 from gonio.reduced import IncidenceBRTF, TauBudget
 

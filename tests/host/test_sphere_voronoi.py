@@ -3,7 +3,7 @@ pattern the rig produces, degenerate ones included, and both constructions agree
 import numpy as np
 import pytest
 
-import sphere_patterns as pat
+from . import sphere_patterns as pat
 from gonio import sphere
 from gonio.sphere.polygons import triangle_solid_angle_sr
 
