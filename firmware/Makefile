@@ -57,3 +57,5 @@ fuzz-run: fuzz
 
 clean:
 	rm -rf $(BUILD)
+
+include port/stm32f4/stm32f4.mk
