@@ -1,7 +1,6 @@
 /* ramp.c -- DDA trapezoid generator (see ramp.h for the invariant it keeps). */
 #include "ramp.h"
 
-#define Q32 4294967296.0
 #define Q48 281474976710656.0
 /* Slowest speed of a final approach: 1/1024 step per tick keeps the last fraction of
  * a step from taking forever when the deceleration is tiny. */
@@ -96,6 +95,36 @@ int32_t ramp_braking_distance(const ramp_t *r, uint32_t dec)
 
 static uint64_t slower(uint64_t v, uint64_t by) { return v > by ? v - by : 0; }
 
+/* a * b as a 128-bit value (hi, lo), from 32-bit halves: portable C, no __int128. */
+static void mul_64x64(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *lo)
+{
+    uint64_t a0 = (uint32_t)a, a1 = a >> 32, b0 = (uint32_t)b, b1 = b >> 32;
+    uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0, p11 = a1 * b1;
+    uint64_t mid = (p00 >> 32) + (uint32_t)p01 + (uint32_t)p10;
+    *hi = p11 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
+    *lo = (mid << 32) | (uint32_t)p00;
+}
+
+/* Whether the distance left after this tick, d - v, is within the braking distance
+ * v^2 / (2 dec): (d * 2^16 - v) * 2 dec <= v^2 in Q48, evaluated exactly.  This runs
+ * in the step interrupt; integer arithmetic keeps it to a few dozen instructions
+ * where the same test in double costs about a thousand on an FPU without doubles. */
+static bool within_braking_distance(int64_t d_q32, uint64_t v, uint64_t dec)
+{
+    uint64_t lo = (uint64_t)d_q32 << 16, hi = (uint64_t)d_q32 >> 48; /* d in Q48, 79 bits */
+    if (hi == 0 && lo <= v)
+        return true; /* the target is within this tick's step */
+    uint64_t a_hi = hi - (lo < v), a_lo = lo - v, m = dec << 1;
+    uint64_t p_hi, p_lo, q_hi, q_lo, v2_hi, v2_lo;
+    mul_64x64(a_lo, m, &p_hi, &p_lo);
+    mul_64x64(a_hi, m, &q_hi, &q_lo);
+    uint64_t sum_hi = p_hi + q_lo;
+    if (q_hi || sum_hi < p_hi)
+        return false; /* the product exceeds 2^128 > v^2 */
+    mul_64x64(v, v, &v2_hi, &v2_lo);
+    return sum_hi < v2_hi || (sum_hi == v2_hi && p_lo <= v2_lo);
+}
+
 /* Speed for the next tick of a position move. */
 static void position_speed(ramp_t *r)
 {
@@ -111,9 +140,8 @@ static void position_speed(ramp_t *r)
         r->v = slower(r->v, r->dec); /* stop, then turn round */
         return;
     }
-    double vs = (double)r->v / Q48, ds = (double)r->dec / Q48, dist = (double)d / Q32;
     uint64_t floor = r->v_cmd < V_FLOOR ? r->v_cmd : V_FLOOR;
-    if (dist - vs <= vs * vs / (2.0 * ds)) {
+    if (within_braking_distance(d, r->v, r->dec)) {
         uint64_t v = slower(r->v, r->dec);
         r->v = v > floor ? v : floor;
     } else if (r->v < r->v_cmd) {
