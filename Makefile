@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 APT_PACKAGES := clang libclang-rt-14-dev gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 FUZZ_SECONDS ?= 60
 
-.PHONY: demo test venv sil firmware-tests fuzz pytest deps bench docs check-docs clean
+.PHONY: demo test venv sil firmware firmware-tests fuzz pytest deps bench docs check-docs clean
 
 # --- set-up -------------------------------------------------------------------------------
 deps:
@@ -36,6 +36,10 @@ venv: $(STAMP)
 sil: venv
 	$(MAKE) -C firmware sil PYTHON=$(abspath $(PY))
 
+# STM32F4 image (arm-none-eabi-gcc); prints its size, fails over the flash/RAM budget
+firmware: deps
+	$(MAKE) -C firmware firmware
+
 # --- tests -------------------------------------------------------------------------------
 firmware-tests: venv
 	$(MAKE) -C firmware test PYTHON=$(abspath $(PY))
@@ -49,7 +53,7 @@ pytest: sil
 check-docs: venv
 	$(PY) protocol/gen_od.py check-docs docs/protocol.md
 
-test: deps venv check-docs firmware-tests sil pytest fuzz
+test: deps venv check-docs firmware-tests sil firmware pytest fuzz
 	@echo "make test: all suites passed"
 
 # --- main job ---------------------------------------------------------------------------

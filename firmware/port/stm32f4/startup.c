@@ -8,7 +8,9 @@
 #include "regs_core.h"
 #include "vectors.h"
 
-extern uint32_t _sidata[], _sdata[], _edata[], _sbss[], _ebss[], _estack[];
+extern uint32_t _sidata[], _sdata[], _edata[], _sbss[], _ebss[], _sstack[], _estack[];
+
+#define STACK_PAINT 0x5354414Bu /* "STAK": words never written show the stack's high-water mark */
 
 typedef void (*vector_t)(void);
 
@@ -38,10 +40,21 @@ __attribute__((section(".isr_vector"), used)) static const vector_t k_vectors[16
 };
 #pragma GCC diagnostic pop
 
-/* Power-on: FPU on, .data copied, .bss zeroed, the vector table in flash, main(). */
+/* Fills the unused stack below the present stack pointer with STACK_PAINT. */
+static void paint_stack(void)
+{
+    uint32_t *sp;
+    __asm volatile("mov %0, sp" : "=r"(sp));
+    for (uint32_t *p = _sstack; p < sp - 16; p++)
+        *p = STACK_PAINT;
+}
+
+/* Power-on: FPU on, .data copied, .bss zeroed, stack painted, the vector table in
+ * flash, main(). */
 void Reset_Handler(void)
 {
     SCB_CPACR |= SCB_CPACR_CP10_CP11_FULL;
+    paint_stack();
     __asm volatile("dsb\n\tisb" ::: "memory");
     memcpy(_sdata, _sidata, (size_t)((uintptr_t)_edata - (uintptr_t)_sdata));
     memset(_sbss, 0, (size_t)((uintptr_t)_ebss - (uintptr_t)_sbss));
