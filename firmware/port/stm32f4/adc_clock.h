@@ -16,7 +16,7 @@ typedef struct {
     uint32_t period_ns;    /* the period the plan gives */
 } adc_plan_t;
 
-/* The plan whose period is nearest to period_us (ties: larger OSR, smaller D). */
+/* The plan for period_us: smallest D, then largest OSR, within 0.5 %; else the nearest. */
 adc_plan_t adc_clock_plan(uint32_t period_us, uint32_t timer_hz);
 /* Starts CLKIN at timer_hz / divider on PA8. */
 void adc_clock_start(uint32_t divider);

@@ -31,6 +31,7 @@ static struct {
 /* Stops the capture interrupt (main loop; the frame reads below need the SPI alone). */
 static void capture_off(void) { TIM2->DIER &= ~TIM_DIER_CC3IE; }
 
+/* SPI, CLKIN, ADC reset and identification, and the data-ready capture channel. */
 void adc_init(const clock_info_t *clk)
 {
     s.timer_hz = clk->apb2_timer_hz;
@@ -46,8 +47,10 @@ void adc_init(const clock_info_t *clk)
     irq_enable(IRQ_TIM2, IRQ_PRIO_REALTIME);
 }
 
+/* Counters of the conversion path, for a debugger or a future diagnostic object. */
 const adc_status_t *adc_status(void) { return &s.st; }
 
+/* Plans the rate, sets CLKIN and OSR, and enables the data-ready interrupt. */
 void hal_adc_start(uint32_t period_us)
 {
     capture_off();
@@ -62,6 +65,7 @@ void hal_adc_start(uint32_t period_us)
     TIM2->DIER |= TIM_DIER_CC3IE;
 }
 
+/* Stops delivering conversions (the ADC keeps converting, unread). */
 void hal_adc_stop(void) { capture_off(); }
 
 /* TIM2 channel 3 capture: one conversion is ready. */

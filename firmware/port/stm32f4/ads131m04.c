@@ -46,6 +46,7 @@ static uint16_t frame(uint16_t w0, uint16_t w1)
     return (uint16_t)((rx[0] << 8) | rx[1]);
 }
 
+/* Hardware reset through SYNC/RESET, then reads ID to see whether the ADC is there. */
 bool ads_init(void)
 {
     gpio_output(BOARD_ADC_SYNC_PORT, BOARD_ADC_SYNC_PIN, false);
@@ -57,12 +58,14 @@ bool ads_init(void)
     return (id >> 8) == ID_CHANNELS_4;
 }
 
+/* Writes CLOCK: all channels on, high-resolution mode, the given oversampling ratio. */
 void ads_set_osr(unsigned code)
 {
     frame(CMD_WREG(REG_CLOCK, 1u), (uint16_t)(CLOCK_ALL_CHANNELS | ((code & 7u) << 2) | CLOCK_PWR_HIGH_RESOLUTION));
     frame(CMD_NULL, 0); /* carries the write's acknowledgement */
 }
 
+/* Reads one data frame into four sign-extended channel values and checks its CRC. */
 bool ads_read(int32_t ch[4])
 {
     uint8_t rx[ADS_FRAME_BYTES];

@@ -60,6 +60,7 @@ static uint32_t bit_timing(uint32_t pclk)
     return best;
 }
 
+/* Clock, pins, bit timing, filter bank 0, interrupts; then joins the bus. */
 bool bxcan_init(uint32_t apb1_hz)
 {
     RCC->APB1ENR |= RCC_APB1ENR_CAN1EN;
@@ -90,8 +91,10 @@ bool bxcan_init(uint32_t apb1_hz)
     return true;
 }
 
+/* Where the controller is: absent, off the bus, joining, online. */
 bxcan_state_t bxcan_state(void) { return s.state; }
 
+/* Leaves initialisation mode: the controller joins after 11 recessive bits. */
 void bxcan_attach(void)
 {
     if (s.state == BXCAN_ABSENT)
@@ -100,6 +103,7 @@ void bxcan_attach(void)
     s.state = BXCAN_SYNCING;
 }
 
+/* Aborts pending mailboxes and holds the controller in initialisation mode. */
 void bxcan_detach(void)
 {
     if (s.state == BXCAN_ABSENT)
@@ -110,6 +114,7 @@ void bxcan_detach(void)
     s.state = BXCAN_DETACHED;
 }
 
+/* Follows joining and the error state (ESR) and reports changes to the core. */
 void bxcan_poll(void)
 {
     if (s.state == BXCAN_SYNCING && !(CAN1->MSR & CAN_MSR_INAK))
@@ -125,6 +130,7 @@ void bxcan_poll(void)
     }
 }
 
+/* Copies a frame into the first empty transmit mailbox and requests transmission. */
 bool bxcan_send(const can_frame_t *f)
 {
     if (s.state != BXCAN_ONLINE && s.state != BXCAN_SYNCING)
@@ -148,6 +154,7 @@ bool bxcan_send(const can_frame_t *f)
     return true;
 }
 
+/* After bus-off: re-enters and leaves initialisation mode (ABOM is off). */
 void bxcan_recover(void)
 {
     if (!(CAN1->ESR & CAN_ESR_BOFF) || s.state == BXCAN_ABSENT || s.state == BXCAN_DETACHED)

@@ -11,20 +11,24 @@ static struct {
     volatile bool uart;   /* the UART carries the frames */
 } s;
 
+/* Starts on CAN when a controller answered, else on the SLCAN UART. */
 void can_link_init(bool can_present)
 {
     s.can_present = can_present;
     s.uart = !can_present;
 }
 
+/* Hands a frame to whichever link carries the node now. */
 bool hal_can_send(const can_frame_t *frame) { return s.uart ? slcan_send(frame) : bxcan_send(frame); }
 
+/* Bus-off recovery: meaningful for the bxCAN only. */
 void hal_can_recover(void)
 {
     if (!s.uart)
         bxcan_recover();
 }
 
+/* Passes a frame from the SLCAN host to the core under the CAN interrupts' mask. */
 void can_link_deliver(const can_frame_t *f)
 {
     uint32_t irq = hal_irq_save(); /* one producer at a time for the core's receive queue */
@@ -32,6 +36,7 @@ void can_link_deliver(const can_frame_t *f)
     hal_irq_restore(irq);
 }
 
+/* The SLCAN channel opened: the UART becomes the node's bus. */
 void can_link_uart_opened(void)
 {
     if (s.can_present)
@@ -39,6 +44,7 @@ void can_link_uart_opened(void)
     s.uart = true;
 }
 
+/* The SLCAN channel closed: back to the CAN bus, if there is one. */
 void can_link_uart_closed(void)
 {
     if (!s.can_present)

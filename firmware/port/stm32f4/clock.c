@@ -18,6 +18,7 @@
 #define PLL_INPUT_HZ 2000000u
 #define PLL_N 168u
 #define PLL_Q 7u
+_Static_assert(BOARD_HSE_HZ % PLL_INPUT_HZ == 0, "BOARD_HSE_HZ must be a multiple of the 2 MHz PLL input");
 /* Time-outs in core cycles at the 16 MHz the chip runs on until the PLL takes over */
 #define HSE_TIMEOUT_CYCLES 80000u  /* 5 ms; the crystal starts in ~2 ms */
 #define PLL_TIMEOUT_CYCLES 32000u  /* 2 ms; the PLL locks in ~0.2 ms */
@@ -52,6 +53,7 @@ static void derive(uint32_t core_hz, clock_source_t src)
     s_info.source = src;
 }
 
+/* Brings the chip from the 16 MHz HSI to 168 MHz on the PLL, falling back step by step. */
 void clock_init(void)
 {
     /* 5 wait states are right for 150..168 MHz at 2.7..3.6 V; set before speeding up */
@@ -81,4 +83,5 @@ void clock_init(void)
         derive(HSI_HZ, CLOCK_HSI_ONLY);
 }
 
+/* The clocks clock_init() achieved. */
 const clock_info_t *clock_info(void) { return &s_info; }

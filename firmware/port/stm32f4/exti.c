@@ -15,6 +15,7 @@ static unsigned line_irq(unsigned line)
     return line <= 9u ? IRQ_EXTI9_5 : IRQ_EXTI15_10;
 }
 
+/* Routes a pin to its EXTI line on both edges and enables the line's interrupt. */
 void exti_attach(gpio_regs_t *port, unsigned pin, exti_handler_t handler)
 {
     RCC->APB2ENR |= RCC_APB2ENR_SYSCFGEN;
@@ -42,10 +43,17 @@ static void serve(uint32_t lines)
             s_handler[line]();
 }
 
+/* EXTI line 0. */
 void EXTI0_IRQHandler(void) { serve(1u << 0); }
+/* EXTI line 1. */
 void EXTI1_IRQHandler(void) { serve(1u << 1); }
+/* EXTI line 2. */
 void EXTI2_IRQHandler(void) { serve(1u << 2); }
+/* EXTI line 3. */
 void EXTI3_IRQHandler(void) { serve(1u << 3); }
+/* EXTI line 4. */
 void EXTI4_IRQHandler(void) { serve(1u << 4); }
+/* EXTI lines 5..9. */
 void EXTI9_5_IRQHandler(void) { serve(0x03E0u); }
+/* EXTI lines 10..15. */
 void EXTI15_10_IRQHandler(void) { serve(0xFC00u); }

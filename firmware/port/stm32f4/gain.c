@@ -4,6 +4,7 @@
 #include "board.h"
 #include "hal.h"
 
+/* Selects transimpedance stage 0..7. */
 void hal_gain_select(uint8_t stage)
 {
     uint32_t code = stage & 7u;

@@ -39,6 +39,7 @@ void gpio_alternate(gpio_regs_t *port, unsigned pin, unsigned af, unsigned pull,
     set2(&port->MODER, pin, GPIO_MODE_AF);
 }
 
+/* Clocks the ports; drivers disabled, STEP/DIR low, shutter closed, gain 0, inputs pulled up. */
 void gpio_board_init(void)
 {
     RCC->AHB1ENR |= RCC_AHB1ENR_GPIOAEN | RCC_AHB1ENR_GPIOBEN | RCC_AHB1ENR_GPIOCEN | RCC_AHB1ENR_GPIODEN;

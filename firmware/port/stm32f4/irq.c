@@ -6,6 +6,7 @@
 
 #define PRIO_FIELD(p) ((uint8_t)((p) << (8u - NVIC_PRIO_BITS)))
 
+/* Four preemption bits, no sub-priority; every interrupt starts at the CAN level. */
 void irq_init(void)
 {
     SCB->AIRCR = SCB_AIRCR_VECTKEY | (3u << SCB_AIRCR_PRIGROUP_SHIFT); /* 4 preemption bits */
@@ -21,12 +22,14 @@ void irq_enable(unsigned irq, unsigned prio)
     NVIC_ISER(irq >> 5) = 1u << (irq & 31u);
 }
 
+/* Disables an interrupt and waits until the NVIC has taken the change. */
 void irq_disable(unsigned irq)
 {
     NVIC_ICER(irq >> 5) = 1u << (irq & 31u);
     __asm volatile("dsb\n\tisb" ::: "memory");
 }
 
+/* Priority of the SysTick exception (the step tick). */
 void irq_set_systick_prio(unsigned prio) { SCB->SHPR[SCB_SHPR_SYSTICK] = PRIO_FIELD(prio); }
 
 /* Masks the step tick, data-ready, switch and CAN interrupts; returns the old mask. */

@@ -39,6 +39,7 @@ static void led_poll(uint32_t now, const clock_info_t *clk)
     }
 }
 
+/* Boots the board and runs the main loop forever. */
 int main(void)
 {
     clock_init();

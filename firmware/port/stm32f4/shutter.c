@@ -20,8 +20,10 @@ static void on_interlock_edge(void)
         gpio_write(BOARD_SHUTTER_PORT, BOARD_SHUTTER_PIN, false);
 }
 
+/* Attaches the interlock input to its EXTI line. */
 void shutter_init(void) { exti_attach(BOARD_INTERLOCK_PORT, BOARD_INTERLOCK_PIN, on_interlock_edge); }
 
+/* Drives the shutter; opening is refused while the interlock loop is open. */
 void hal_shutter(bool open)
 {
     uint32_t irq = hal_irq_save(); /* no interlock edge between the test and the write */

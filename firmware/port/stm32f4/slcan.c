@@ -52,10 +52,14 @@ static int32_t hexn(const char *p, unsigned n)
     return v;
 }
 
+/* Queues a reply line. */
 static void reply(const char *text, unsigned len) { slcan_uart_put_reply(text, len); }
+/* LAWICEL "done": CR. */
 static void ok(void) { reply("\r", 1); }
+/* LAWICEL "error": BEL. */
 static void refuse(void) { reply("\a", 1); }
 
+/* Channel closed, no time stamps, nothing buffered. */
 void slcan_init(void)
 {
     s.len = 0;
@@ -65,6 +69,7 @@ void slcan_init(void)
     s.sent_seen = slcan_uart_frames_sent();
 }
 
+/* Whether a host has opened the channel (O or L). */
 bool slcan_is_open(void) { return s.open; }
 
 /* Appends n hex digits of v. */
@@ -75,6 +80,7 @@ static unsigned put_hex(char *out, uint32_t v, unsigned n)
     return n;
 }
 
+/* Encodes one of the node's frames as "tiiildd..[tttt]CR" and queues it. */
 bool slcan_send(const can_frame_t *f)
 {
     char line[SLCAN_LINE_MAX];
@@ -145,6 +151,7 @@ static void open_channel(bool listen_only)
     ok();
 }
 
+/* C: frames wait again; the node returns to CAN if it has one. */
 static void close_channel(void)
 {
     if (s.open) {
@@ -201,6 +208,7 @@ static void command(const char *p, unsigned len)
     }
 }
 
+/* Assembles received lines, executes them, and reports transmitted frames to the core. */
 void slcan_poll(void)
 {
     if (slcan_uart_take_rx_loss()) {

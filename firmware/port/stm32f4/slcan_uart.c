@@ -37,6 +37,7 @@ static struct {
     volatile bool open;
 } s;
 
+/* USART1 at `baud` from `pclk_hz`, 8N1, receive interrupt on. */
 void slcan_uart_init(uint32_t pclk_hz, uint32_t baud)
 {
     RCC->APB2ENR |= RCC_APB2ENR_USART1EN;
@@ -50,6 +51,7 @@ void slcan_uart_init(uint32_t pclk_hz, uint32_t baud)
     irq_enable(IRQ_USART1, IRQ_PRIO_UART);
 }
 
+/* Takes one byte from the receive ring (main loop). */
 int slcan_uart_getc(void)
 {
     uint32_t t = s.rx_tail;
@@ -60,6 +62,7 @@ int slcan_uart_getc(void)
     return c;
 }
 
+/* Reports and clears a loss of received bytes. */
 bool slcan_uart_take_rx_loss(void)
 {
     if (!s.rx_loss)
@@ -80,6 +83,7 @@ static void kick(void)
     __asm volatile("msr primask, %0" ::"r"(primask) : "memory");
 }
 
+/* Copies a frame line into the next free slot and starts sending if open. */
 bool slcan_uart_put_frame(const char *line, unsigned len)
 {
     uint32_t h = s.frame_head;
@@ -94,6 +98,7 @@ bool slcan_uart_put_frame(const char *line, unsigned len)
     return true;
 }
 
+/* Copies a reply line into the reply queue and starts sending. */
 void slcan_uart_put_reply(const char *line, unsigned len)
 {
     uint32_t h = s.reply_head;
@@ -106,6 +111,7 @@ void slcan_uart_put_reply(const char *line, unsigned len)
     kick();
 }
 
+/* Lets frame lines flow (open) or holds them (closed). */
 void slcan_uart_set_open(bool open)
 {
     s.open = open;
@@ -113,7 +119,9 @@ void slcan_uart_set_open(bool open)
         kick();
 }
 
+/* Count of frame lines completely written to the wire. */
 uint32_t slcan_uart_frames_sent(void) { return s.frame_tail; }
+/* Whether every frame slot is taken. */
 bool slcan_uart_frames_full(void) { return s.frame_head - s.frame_tail >= SLCAN_FRAME_SLOTS; }
 
 /* Next byte for the wire: replies between lines first, frames while open; -1 if none. */

@@ -8,6 +8,7 @@
 
 #define POLL_LIMIT 1000u /* a byte takes 8 SPI clocks, at most a few hundred core cycles */
 
+/* Pins, chip select high, SPI1 as master in mode 1 at the fastest allowed rate. */
 uint32_t spi_init(uint32_t pclk_hz, uint32_t max_hz)
 {
     RCC->APB2ENR |= RCC_APB2ENR_SPI1EN;
@@ -38,6 +39,7 @@ static uint8_t xfer(uint8_t out)
     return (uint8_t)SPI1->DR;
 }
 
+/* One chip-select frame of n full-duplex bytes. */
 void spi_frame(const uint8_t *tx, uint8_t *rx, unsigned n)
 {
     gpio_write(BOARD_ADC_CS_PORT, BOARD_ADC_CS_PIN, false);

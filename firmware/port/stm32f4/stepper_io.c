@@ -16,6 +16,7 @@
 static uint8_t s_dir;                /* DIR outputs as driven, bit n = axis n forward */
 static volatile uint32_t s_raised;   /* STEP pins high since the last lowering */
 
+/* Driver enable of one axis (the drivers' nEN input is active low). */
 void hal_axis_enable(uint8_t axis, bool on)
 {
     gpio_write(BOARD_EN_PORT, BOARD_EN_PIN(axis & 3u), !on); /* nEN: low enables */
@@ -36,6 +37,7 @@ void hal_axis_step(uint8_t axis, bool forward)
     s_raised |= pin;
 }
 
+/* Ends the STEP pulses raised in the previous half tick. */
 void stepper_io_lower_steps(void)
 {
     uint32_t raised = s_raised;

@@ -27,6 +27,7 @@ static struct {
     volatile bool second_half;
 } s;
 
+/* Remembers the core clock; SysTick stopped, at the real-time priority. */
 void stepper_timer_init(uint32_t core_hz)
 {
     s.core_hz = core_hz;
@@ -34,6 +35,7 @@ void stepper_timer_init(uint32_t core_hz)
     irq_set_systick_prio(IRQ_PRIO_REALTIME);
 }
 
+/* SysTick at twice `hz`: step tick and pulse end alternate. */
 void hal_step_timer_start(uint32_t hz)
 {
     if (s.running && s.hz == hz)
@@ -50,6 +52,7 @@ void hal_step_timer_start(uint32_t hz)
     SYSTICK->CTRL = SYSTICK_CTRL_CLKSOURCE_CPU | SYSTICK_CTRL_TICKINT | SYSTICK_CTRL_ENABLE;
 }
 
+/* Stops SysTick, drops a pending tick and ends any STEP pulse. */
 void hal_step_timer_stop(void)
 {
     SYSTICK->CTRL = 0;

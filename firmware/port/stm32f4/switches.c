@@ -34,6 +34,7 @@ static void on_edge(void)
         s_latched[a] |= levels(a);
 }
 
+/* Pulls up every switch input and attaches it to its EXTI line. */
 void switches_init(void)
 {
     for (unsigned k = 0; k < 3; k++)
@@ -46,6 +47,7 @@ void switches_init(void)
         }
 }
 
+/* Switches of one axis active now or since the last call (HAL_SW_* bits). */
 uint8_t hal_axis_switches(uint8_t axis)
 {
     axis &= 3u;

@@ -36,6 +36,7 @@ static uint32_t measure(uint32_t core_hz)
     return (uint32_t)((uint64_t)(t1 - t0) * window / ((s0 - s1) & SYSTICK_MAX));
 }
 
+/* Starts TIM2 at 1 MHz from its measured kernel clock. */
 void timer_us_init(uint32_t core_hz)
 {
     RCC->APB1ENR |= RCC_APB1ENR_TIM2EN;
@@ -58,11 +59,13 @@ void timer_us_init(uint32_t core_hz)
     TIM2->CR1 = TIM_CR1_CEN;
 }
 
+/* The measured TIM2 kernel clock. */
 uint32_t timer_us_kernel_hz(void) { return s_kernel_hz; }
 
 /* Free-running microseconds since start-up; wraps after 2^32 us. */
 uint32_t hal_time_us(void) { return TIM2->CNT; }
 
+/* Busy-waits at least `us` microseconds on the device clock. */
 void timer_us_delay(uint32_t us)
 {
     uint32_t t0 = TIM2->CNT;

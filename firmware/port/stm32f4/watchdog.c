@@ -8,6 +8,7 @@
 #define PRESCALER_DIV32 3u /* 32 kHz / 32 = 1 kHz */
 #define RELOAD_MS 500u
 
+/* Starts the IWDG with a 0.5 s timeout. */
 void watchdog_start(void)
 {
     IWDG->KR = IWDG_KEY_START; /* starts the LSI too */
@@ -17,4 +18,5 @@ void watchdog_start(void)
     IWDG->KR = IWDG_KEY_REFRESH;
 }
 
+/* Reloads the IWDG counter (main loop). */
 void watchdog_kick(void) { IWDG->KR = IWDG_KEY_REFRESH; }
