@@ -33,10 +33,9 @@ import time
 import zlib
 from pathlib import Path
 
+import can
+import canopen
 import pytest
-
-can = pytest.importorskip("can")
-canopen = pytest.importorskip("canopen")
 
 REPO = Path(__file__).resolve().parents[2]
 FIRMWARE = REPO / "firmware"
