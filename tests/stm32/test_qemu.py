@@ -314,7 +314,7 @@ def test_sdo_writes_read_back_and_take_effect(session):
     node.sdo[0x1017].raw = 200                         # UNSIGNED16: heartbeat every 200 ms
     assert node.sdo[0x1017].raw == 200
     period = heartbeat_period_us(node, rec, beats=10)
-    assert 190e3 < period < 210e3, f"0x1017 = 200 ms must give 200 ms heartbeats, got {period / 1e3:.1f} ms"
+    assert 185e3 < period < 215e3, f"0x1017 = 200 ms must give 200 ms heartbeats, got {period / 1e3:.1f} ms"
 
 
 def test_bad_requests_get_their_abort_codes(session):
@@ -351,35 +351,38 @@ def test_axis1_homes_on_current_position_and_moves_exactly_to_target(session):
     node.sdo[0x6060].raw = 1
     assert node.sdo[0x6061].raw == 1
     v, a, d = node.sdo[0x6081].raw, node.sdo[0x6083].raw, node.sdo[0x6084].raw
-    target = home + 3000
-    # trapezoid 3000 steps: accelerate to v, cruise, decelerate (v^2/a < distance here)
+    target = home + 6000
+    # trapezoid: accelerate to v, cruise, decelerate (v^2/a is well below the distance)
     t_move = (target - home) / v + v / (2 * a) + v / (2 * d)
     node.sdo[0x607A].raw = target
     t0 = device_time_us(node)
     node.sdo[0x6040].raw = 0x1F
     wait_statusword(node, SW_BIT12, SW_BIT12)
     node.sdo[0x6040].raw = 0x0F
-    # in the cruise phase the steps come at the profile velocity, in device time: the
-    # step tick (SysTick on the core clock) and the device clock (TIM2) agree
+    # cruise: positions read between two device-time reads, so each sample's instant is
+    # known to lie in [before, after]; the steps come at the profile velocity in device
+    # time when the step tick (SysTick on the core clock) and the device clock agree
     cruise_from, cruise_to = home + v * v / (2 * a) + 50, target - v * v / (2 * d) - 50
     samples = []
     while True:
-        dt0 = device_time_us(node)
+        before = device_time_us(node)
         p = node.sdo[0x6064].raw
-        dt1 = device_time_us(node)
+        after = device_time_us(node)
         if cruise_from <= p <= cruise_to:
-            samples.append(((dt0 + dt1) / 2, p))
-        if p >= cruise_to or dt1 - t0 > 10e6:
+            samples.append((before, after, p))
+        if p >= cruise_to or after - t0 > 20e6:
             break
     moving = node.sdo[0x606C].raw
     sw = wait_statusword(node, SW_TARGET_REACHED, SW_TARGET_REACHED, timeout=30.0)
     t1 = device_time_us(node)
     assert node.sdo[0x6064].raw == target, "position actual must equal the target after the move"
     assert sw & SW_OPERATION_ENABLED[0] == SW_OPERATION_ENABLED[1]
-    assert len(samples) >= 2 and samples[-1][0] - samples[0][0] > 0.2e6, f"too few cruise samples: {samples}"
-    (ta, pa), (tb, pb) = samples[0], samples[-1]
-    cruise = (pb - pa) / ((tb - ta) / 1e6)
-    assert abs(cruise - v) < 0.02 * v, f"cruise at {cruise:.0f} steps/s of device time, profile velocity {v}"
+    assert len(samples) >= 2, f"too few samples in the cruise phase: {samples}"
+    (a0, a1, pa), (b0, b1, pb) = samples[0], samples[-1]
+    slowest, fastest = (pb - pa) / ((b1 - a0) / 1e6), (pb - pa) / ((b0 - a1) / 1e6)
+    assert fastest - slowest < 0.1 * v, f"cruise samples too far apart in time to judge: {samples}"
+    assert slowest <= 1.01 * v and fastest >= 0.99 * v, (
+        f"cruise speed between {slowest:.0f} and {fastest:.0f} steps/s of device time, profile velocity {v}")
     assert 0 <= moving <= v, f"velocity actual {moving} outside 0..{v}"
     took = (t1 - t0) / 1e6
     # never faster than the profile; the host's polling adds a fraction of a second

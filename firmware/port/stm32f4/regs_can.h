@@ -3,6 +3,7 @@
 #ifndef REGS_CAN_H
 #define REGS_CAN_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 typedef struct {
@@ -56,5 +57,15 @@ typedef struct {
 #define CAN_IR_IDE (1u << 2)
 #define CAN_IR_STID_SHIFT 21u
 #define CAN_FMR_FINIT (1u << 0)
+
+/* offsets as RM0090 / the ARMv7-M ARM give them */
+_Static_assert(offsetof(can_regs_t, TX) == 0x180, "can_regs_t.TX offset");
+_Static_assert(offsetof(can_regs_t, RX) == 0x1B0, "can_regs_t.RX offset");
+_Static_assert(offsetof(can_regs_t, FMR) == 0x200, "can_regs_t.FMR offset");
+_Static_assert(offsetof(can_regs_t, FS1R) == 0x20C, "can_regs_t.FS1R offset");
+_Static_assert(offsetof(can_regs_t, FFA1R) == 0x214, "can_regs_t.FFA1R offset");
+_Static_assert(offsetof(can_regs_t, FA1R) == 0x21C, "can_regs_t.FA1R offset");
+_Static_assert(offsetof(can_regs_t, FILTER) == 0x240, "can_regs_t.FILTER offset");
+_Static_assert(offsetof(can_regs_t, BTR) == 0x1C, "can_regs_t.BTR offset");
 
 #endif

@@ -4,6 +4,7 @@
 #ifndef REGS_CORE_H
 #define REGS_CORE_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #define REG32(addr) (*(volatile uint32_t *)(addr))
@@ -38,5 +39,12 @@ typedef struct {
 #define NVIC_ICPR(n) REG32(0xE000E280u + 4u * (n))
 #define NVIC_IPR8(irq) (*(volatile uint8_t *)(0xE000E400u + (irq)))
 #define NVIC_PRIO_BITS 4u /* STM32F4 implements the upper four priority bits */
+
+/* offsets as RM0090 / the ARMv7-M ARM give them */
+_Static_assert(offsetof(scb_regs_t, VTOR) == 0x8, "scb_regs_t.VTOR offset");
+_Static_assert(offsetof(scb_regs_t, AIRCR) == 0xC, "scb_regs_t.AIRCR offset");
+_Static_assert(offsetof(scb_regs_t, SHPR) == 0x18, "scb_regs_t.SHPR offset");
+_Static_assert(offsetof(scb_regs_t, SHCSR) == 0x24, "scb_regs_t.SHCSR offset");
+_Static_assert(offsetof(scb_regs_t, CFSR) == 0x28, "scb_regs_t.CFSR offset");
 
 #endif

@@ -3,6 +3,7 @@
 #ifndef REGS_GPIO_H
 #define REGS_GPIO_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 typedef struct {
@@ -37,5 +38,13 @@ typedef struct {
     volatile uint32_t IMR, EMR, RTSR, FTSR, SWIER, PR;
 } exti_regs_t;
 #define EXTI ((exti_regs_t *)0x40013C00u)
+
+/* offsets as RM0090 / the ARMv7-M ARM give them */
+_Static_assert(offsetof(gpio_regs_t, IDR) == 0x10, "gpio_regs_t.IDR offset");
+_Static_assert(offsetof(gpio_regs_t, BSRR) == 0x18, "gpio_regs_t.BSRR offset");
+_Static_assert(offsetof(gpio_regs_t, AFR) == 0x20, "gpio_regs_t.AFR offset");
+_Static_assert(offsetof(syscfg_regs_t, EXTICR) == 0x08, "syscfg_regs_t.EXTICR offset");
+_Static_assert(offsetof(syscfg_regs_t, CMPCR) == 0x20, "syscfg_regs_t.CMPCR offset");
+_Static_assert(offsetof(exti_regs_t, PR) == 0x14, "exti_regs_t.PR offset");
 
 #endif

@@ -4,6 +4,7 @@
 #ifndef REGS_RCC_H
 #define REGS_RCC_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 typedef struct {
@@ -72,5 +73,11 @@ typedef struct {
 } pwr_regs_t;
 #define PWR ((pwr_regs_t *)0x40007000u)
 #define PWR_CR_VOS_SCALE1 (1u << 14)
+
+/* offsets as RM0090 / the ARMv7-M ARM give them */
+_Static_assert(offsetof(rcc_regs_t, AHB1ENR) == 0x30, "rcc_regs_t.AHB1ENR offset");
+_Static_assert(offsetof(rcc_regs_t, APB1ENR) == 0x40, "rcc_regs_t.APB1ENR offset");
+_Static_assert(offsetof(rcc_regs_t, APB2ENR) == 0x44, "rcc_regs_t.APB2ENR offset");
+_Static_assert(offsetof(rcc_regs_t, CSR) == 0x74, "rcc_regs_t.CSR offset");
 
 #endif

@@ -2,6 +2,7 @@
 #ifndef REGS_SPI_H
 #define REGS_SPI_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 typedef struct {
@@ -18,5 +19,9 @@ typedef struct {
 #define SPI_SR_RXNE (1u << 0)
 #define SPI_SR_TXE (1u << 1)
 #define SPI_SR_BSY (1u << 7)
+
+/* offsets as RM0090 / the ARMv7-M ARM give them */
+_Static_assert(offsetof(spi_regs_t, SR) == 0x8, "spi_regs_t.SR offset");
+_Static_assert(offsetof(spi_regs_t, DR) == 0xC, "spi_regs_t.DR offset");
 
 #endif

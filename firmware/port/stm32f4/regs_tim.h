@@ -4,6 +4,7 @@
 #ifndef REGS_TIM_H
 #define REGS_TIM_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 typedef struct {
@@ -29,5 +30,13 @@ typedef struct {
 #define TIM_CCER_CC3E (1u << 8)
 #define TIM_CCER_CC3P (1u << 9)
 #define TIM_BDTR_MOE (1u << 15)
+
+/* offsets as RM0090 / the ARMv7-M ARM give them */
+_Static_assert(offsetof(tim_regs_t, CCMR2) == 0x1C, "tim_regs_t.CCMR2 offset");
+_Static_assert(offsetof(tim_regs_t, CNT) == 0x24, "tim_regs_t.CNT offset");
+_Static_assert(offsetof(tim_regs_t, CCR1) == 0x34, "tim_regs_t.CCR1 offset");
+_Static_assert(offsetof(tim_regs_t, CCR3) == 0x3C, "tim_regs_t.CCR3 offset");
+_Static_assert(offsetof(tim_regs_t, BDTR) == 0x44, "tim_regs_t.BDTR offset");
+_Static_assert(offsetof(tim_regs_t, OR) == 0x50, "tim_regs_t.OR offset");
 
 #endif

@@ -2,6 +2,7 @@
 #ifndef REGS_USART_H
 #define REGS_USART_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 typedef struct {
@@ -20,5 +21,10 @@ typedef struct {
 #define USART_CR1_TXEIE (1u << 7)
 #define USART_CR1_UE (1u << 13)
 #define USART_CR3_EIE (1u << 0)
+
+/* offsets as RM0090 / the ARMv7-M ARM give them */
+_Static_assert(offsetof(usart_regs_t, BRR) == 0x8, "usart_regs_t.BRR offset");
+_Static_assert(offsetof(usart_regs_t, CR1) == 0xC, "usart_regs_t.CR1 offset");
+_Static_assert(offsetof(usart_regs_t, CR3) == 0x14, "usart_regs_t.CR3 offset");
 
 #endif
