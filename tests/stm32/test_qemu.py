@@ -301,6 +301,61 @@ def test_stored_eds_block_upload_inflates_to_protocol_gonio_eds(session):
     assert zlib.decompress(blob) == EDS.read_bytes()
 
 
+# --- the SLCAN link itself (LAWICEL) ----------------------------------------------------
+
+class Lines:
+    """A raw client of the SLCAN socket: sends a command, collects the lines back."""
+
+    def __init__(self, port: int):
+        self.sock = socket.create_connection(("127.0.0.1", port), timeout=5)
+        self.sock.settimeout(0.05)
+        self.buf = b""
+
+    def ask(self, cmd: bytes, until: bytes, timeout: float = 5.0) -> list[bytes]:
+        """Sends cmd + CR; returns every line (CR or BEL terminated) up to one equal to `until`."""
+        self.sock.sendall(cmd + b"\r")
+        got, end = [], time.monotonic() + timeout
+        while time.monotonic() < end:
+            while True:
+                cut = min((i for i in (self.buf.find(b"\r"), self.buf.find(b"\a")) if i >= 0), default=-1)
+                if cut < 0:
+                    break
+                line, self.buf = self.buf[:cut + 1], self.buf[cut + 1:]
+                if line.startswith(b"V0100"):
+                    continue  # late answers to the readiness probe
+                got.append(line)
+                if line == until or (until.endswith(b"*") and line.startswith(until[:-1])):
+                    return got
+            try:
+                self.buf += self.sock.recv(4096)
+            except socket.timeout:
+                pass
+        raise AssertionError(f"no {until!r} after {cmd!r}; got {got}")
+
+
+def test_slcan_link_follows_lawicel(board):
+    ln = Lines(board.port)
+    sdo_1000 = b"t6108" + bytes([0x40, 0x00, 0x10, 0x00, 0, 0, 0, 0]).hex().upper().encode()
+    assert ln.ask(sdo_1000, b"\a") == [b"\a"], "a frame before the channel is open is refused"
+    assert ln.ask(b"N", b"N*")[-1] == b"N0001\r"
+    got = ln.ask(b"O", b"t710100\r")
+    assert got[-1] == b"t710100\r", f"the boot-up held since power-on follows O: {got}"
+    assert ln.ask(b"O", b"\a")[-1] == b"\a", "O on an open channel is refused"
+    assert ln.ask(b"S4", b"\a")[-1] == b"\a", "no bit-rate change while open"
+    assert ln.ask(b"tFFF0", b"\a")[-1] == b"\a", "identifier above 0x7FF"
+    assert ln.ask(sdo_1000[:-2], b"\a")[-1] == b"\a", "data shorter than the DLC"
+    assert ln.ask(b"T000006108", b"Z\r")[-1] == b"Z\r", "an extended frame is taken (and ignored)"
+    assert ln.ask(b"Z1", b"\r")[-1] == b"\r"
+    got = ln.ask(sdo_1000, b"t590*")
+    assert b"z\r" in got[:-1] and len(got[-1]) == 1 + 3 + 1 + 16 + 4 + 1, (
+        f"t answered with z, then the SDO response with a 4-digit time stamp: {got}")
+    assert got[-1][5:13] == b"43001000", "upload response of 0x1000:00 (4 bytes)"
+    assert ln.ask(b"F", b"F*")[-1] == b"F00\r", "no overrun, no full queue"
+    assert ln.ask(b"C", b"\r")[-1] == b"\r"
+    assert ln.ask(sdo_1000, b"\a")[-1] == b"\a", "closed again: frames refused"
+    assert ln.ask(b"Y", b"\a")[-1] == b"\a", "unknown command"
+
+
 # --- SDO ----------------------------------------------------------------------------
 
 def test_sdo_writes_read_back_and_take_effect(session):

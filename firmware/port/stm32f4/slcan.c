@@ -107,7 +107,7 @@ static void host_frame(const char *p, unsigned len)
         return;
     }
     int32_t id = hexn(p + 1, 3), dlc = hexval(p[4]);
-    if (id < 0 || dlc < 0 || dlc > 8 || len != 5u + 2u * (unsigned)dlc) {
+    if (id < 0 || id > 0x7FF || dlc < 0 || dlc > 8 || len != 5u + 2u * (unsigned)dlc) {
         refuse();
         return;
     }
