@@ -130,6 +130,12 @@ class Board:
                     got += sock.recv(256)
                 except socket.timeout:
                     pass
+            drain_end = time.monotonic() + 0.3  # answers to earlier probes still on their way
+            while time.monotonic() < drain_end:
+                try:
+                    sock.recv(256)
+                except socket.timeout:
+                    pass
 
     def read_words(self, address: int, count: int) -> list[int]:
         """Words of guest memory, through the monitor's xp command."""
@@ -243,6 +249,18 @@ def wait_statusword(node, mask: int, value: int, timeout: float = 10.0) -> int:
     raise AssertionError(f"statusword 0x{sw:04X} never had (sw & 0x{mask:04X}) == 0x{value:04X}")
 
 
+def wait_emcy(node, code: int, timeout: float = 5.0):
+    """The first EMCY with `code` in the consumer's log since its last reset (polling
+    the log: canopen's EmcyConsumer.wait misses one that arrives before it waits)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        for err in list(node.emcy.log):
+            if err.code == code:
+                return err
+        time.sleep(0.01)
+    return None
+
+
 def device_time_us(node) -> int:
     return node.sdo[0x2160].raw
 
@@ -275,12 +293,20 @@ def test_boot_up_then_heartbeat_every_1000_ms_in_pre_operational(session):
 
 def test_nmt_reset_node_sends_a_new_boot_up(session):
     net, node, rec = session
-    rec.wait_for(0x700 + NODE, count=1)
-    node.nmt.send_command(0x81)
-    node.nmt.wait_for_bootup(5)
-    assert node.nmt.state == "PRE-OPERATIONAL"
-    node.nmt.state = "OPERATIONAL"
-    assert node.nmt.wait_for_heartbeat(3) == "OPERATIONAL"
+    cob = 0x700 + NODE
+    rec.wait_for(cob, count=1)
+    boots = sum(1 for _, d in rec.of(cob) if d == b"\x00")
+    node.nmt.send_command(0x81)                        # reset node
+    end = time.monotonic() + 10
+    while sum(1 for _, d in rec.of(cob) if d == b"\x00") == boots:
+        assert time.monotonic() < end, "no boot-up [00] after NMT reset node"
+        time.sleep(0.01)
+    n = len(rec.of(cob))
+    node.nmt.send_command(0x01)                        # start
+    end = time.monotonic() + 10
+    while not any(d == b"\x05" for _, d in rec.of(cob)[n:]):
+        assert time.monotonic() < end, f"no heartbeat [05] (operational) after NMT start: {rec.of(cob)[n:]}"
+        time.sleep(0.01)
 
 
 def test_identity_and_dictionary_digest_match_the_eds(session):
@@ -310,6 +336,8 @@ class Lines:
         self.sock = socket.create_connection(("127.0.0.1", port), timeout=5)
         self.sock.settimeout(0.05)
         self.buf = b""
+        self.ask(b"N", b"N0001\r")  # whatever an earlier client left in flight ends here
+        self.buf = b""
 
     def ask(self, cmd: bytes, until: bytes, timeout: float = 5.0) -> list[bytes]:
         """Sends cmd + CR; returns every line (CR or BEL terminated) up to one equal to `until`."""
@@ -337,7 +365,6 @@ def test_slcan_link_follows_lawicel(board):
     ln = Lines(board.port)
     sdo_1000 = b"t6108" + bytes([0x40, 0x00, 0x10, 0x00, 0, 0, 0, 0]).hex().upper().encode()
     assert ln.ask(sdo_1000, b"\a") == [b"\a"], "a frame before the channel is open is refused"
-    assert ln.ask(b"N", b"N*")[-1] == b"N0001\r"
     got = ln.ask(b"O", b"t710100\r")
     assert got[-1] == b"t710100\r", f"the boot-up held since power-on follows O: {got}"
     assert ln.ask(b"O", b"\a")[-1] == b"\a", "O on an open channel is refused"
@@ -453,15 +480,14 @@ def test_rpdo_shorter_than_its_mapping_raises_emcy_8210(session):
     node.sdo[0x1600][1].raw = 0x607A0020               # axis 1 target position, 32 bits
     node.sdo[0x1600][0].raw = 1
     node.sdo[0x1400][1].raw = cob                      # valid (bit 31 clear)
-    node.nmt.state = "OPERATIONAL"
-    node.nmt.wait_for_heartbeat(3)
-    net.send_message(cob, struct.pack("<i", 4321))
+    node.nmt.state = "OPERATIONAL"                     # frames are served in order: it is
+    net.send_message(cob, struct.pack("<i", 4321))      # operational before the RPDO arrives
     end = time.monotonic() + 3
     while node.sdo[0x607A].raw != 4321:
         assert time.monotonic() < end, "a full RPDO 1 must write 0x607A"
     node.emcy.reset()
     net.send_message(cob, b"\x01\x02")
-    err = node.emcy.wait(0x8210, timeout=3)
+    err = wait_emcy(node, 0x8210)
     assert err is not None, "an RPDO shorter than its mapping must raise EMCY 0x8210"
     assert err.data[:3] == bytes([1, 2, 4]), f"manufacturer bytes: PDO 1, got 2 bytes, mapped 4: {err.data.hex()}"
     assert node.sdo[0x607A].raw == 4321, "the short RPDO must not be applied"
@@ -472,7 +498,7 @@ def test_host_heartbeat_loss_raises_emcy_8130(session):
     node.sdo[0x1016][1].raw = (HOST << 16) | 200
     node.emcy.reset()
     net.send_message(0x700 + HOST, b"\x05")            # arms the consumer, then falls silent
-    err = node.emcy.wait(0x8130, timeout=3)
+    err = wait_emcy(node, 0x8130)
     assert err is not None, "a host heartbeat older than 200 ms must raise EMCY 0x8130"
     assert err.data[0] == HOST, f"the EMCY names the lost host: {err.data.hex()}"
     assert node.sdo[0x2150][1].raw == 1, "0x2150:01 counts the heartbeat loss"
