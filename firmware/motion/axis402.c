@@ -467,6 +467,8 @@ static uint16_t statusword(const axis_t *a)
 void axis_poll(axis_t *a)
 {
     od_axis_t *o = od_of(a);
+    if (!axis_busy(a))
+        a->switches = hal_axis_switches(a->n); /* at rest no step tick samples them */
     uint8_t sw = a->switches;
     /* homing sequence */
     if (homing_active(&a->hm)) {
