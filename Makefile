@@ -11,7 +11,7 @@ FUZZ_SECONDS ?= 60
 # small threaded BLAS calls stall on a loaded 2-core machine (scipy Delaunay.transform: 8 s vs 16 ms)
 export OPENBLAS_NUM_THREADS := 1
 
-.PHONY: demo test venv sil firmware-tests fuzz pytest deps bench docs check-docs clean
+.PHONY: demo test venv sil firmware firmware-tests fuzz pytest deps bench docs check-docs clean
 
 # --- set-up -------------------------------------------------------------------------------
 deps:
@@ -38,6 +38,10 @@ venv: $(STAMP)
 sil: venv
 	$(MAKE) -C firmware sil PYTHON=$(abspath $(PY))
 
+# STM32F4 image (arm-none-eabi-gcc); prints its size, fails over the flash/RAM budget
+firmware: deps
+	$(MAKE) -C firmware firmware
+
 # --- tests -------------------------------------------------------------------------------
 firmware-tests: venv
 	$(MAKE) -C firmware test PYTHON=$(abspath $(PY))
@@ -51,7 +55,7 @@ pytest: sil
 check-docs: venv
 	$(PY) protocol/gen_od.py check-docs docs/protocol.md
 
-test: deps venv check-docs firmware-tests sil pytest fuzz
+test: deps venv check-docs firmware-tests sil firmware pytest fuzz
 	@echo "make test: all suites passed"
 
 # --- main job ---------------------------------------------------------------------------
