@@ -39,6 +39,9 @@ static void led_poll(uint32_t now, const clock_info_t *clk)
     }
 }
 
+/* The main loop never sleeps, so timed work the core announces is reached anyway. */
+void hal_request_wakeup(uint32_t delay_us) { (void)delay_us; }
+
 /* Boots the board and runs the main loop forever. */
 int main(void)
 {
