@@ -1,0 +1,370 @@
+"""Fit a model to the points of one incidence and one side (first stage of [5.2.2]).
+
+chi^2 = sum ((f_i - model_i) / sigma_i)^2 is minimised with scipy's least_squares
+('trf', bounds, x_scale='jac'):
+
+1. a robust fit (soft_l1 or cauchy, f_scale in units of sigma) from the model's start
+   vectors, the best of them kept;
+2. points whose normalised residual exceeds `outlier_threshold` times the robust scale
+   (1.4826 MAD, at least 1) are set aside;
+3. a refit with the linear loss on the rest, from the robust solution, whose Jacobian
+   (3-point differences) gives the covariance (J^T J)^-1.
+
+Degenerate parameters are handled, not hidden: when an amplitude is consistent with 0
+(within 2 sigma, or at its bound 0) the parameters it controls (a lobe's width and tilt)
+are fixed and the fit repeated, and the result says so; parameters at a bound are left
+out of the covariance; a (near) singular J^T J marks the parameters in its null space as
+undetermined; strong correlations (|r| > 0.999) are reported.  Sigmas of undetermined or
+fixed parameters are None, never NaN or inf.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from gonio.reduced import IncidenceBRTF
+
+from ..models.base import Model
+from ..models.directions import side_frame, unit_vectors_deg
+from ..models.quadrature import model_hemispherical
+from ..models.registry import make_model
+
+LOSSES = ("soft_l1", "cauchy", "huber", "arctan", "linear")
+
+
+@dataclasses.dataclass
+class IncidenceFit:
+    """Result of fitting one model to one incidence and side."""
+
+    theta_in_deg: float
+    phi_in_deg: float
+    model: Model
+    params: np.ndarray                   # (P,) best fit
+    sigma: tuple                         # (P,) one-sigma, float or None (fixed / undetermined)
+    covariance: np.ndarray               # (P, P); rows/columns of fixed or undetermined parameters are 0
+    chi2: float                          # over the points kept (not outliers)
+    dof: int
+    n_points: int                        # points of this side offered to the fit
+    point_index: np.ndarray              # indices of those points in the IncidenceBRTF arrays
+    residuals: np.ndarray                # (n_points,) (model - data) / sigma at the best fit
+    outlier: np.ndarray                  # (n_points,) bool, set aside for the linear refit
+    converged: bool
+    message: str
+    fixed: tuple = ()                    # parameters held fixed (given, or degenerate)
+    at_bound: tuple = ()                 # parameters that ended on a bound
+    undetermined: tuple = ()             # parameters the data do not determine
+    warnings: tuple = ()
+    loss: str = "soft_l1"
+    nfev: int = 0
+
+    @property
+    def side(self) -> str:
+        return self.model.side
+
+    @property
+    def chi2_per_dof(self) -> float | None:
+        return self.chi2 / self.dof if self.dof > 0 else None
+
+    @property
+    def n_outliers(self) -> int:
+        return int(np.count_nonzero(self.outlier))
+
+    def param_dict(self) -> dict[str, float]:
+        return dict(zip(self.model.param_names, (float(v) for v in self.params)))
+
+    def sigma_dict(self) -> dict[str, float | None]:
+        return dict(zip(self.model.param_names, self.sigma))
+
+    def correlation(self) -> np.ndarray:
+        """Correlation matrix of the determined parameters (0 elsewhere, 1 on their diagonal)."""
+        d = np.sqrt(np.diag(self.covariance))
+        with np.errstate(all="ignore"):
+            r = self.covariance / np.outer(d, d)
+        return np.where(np.outer(d, d) > 0, r, 0.0)
+
+    def hemispherical(self, **kwargs) -> tuple[float, float]:
+        """tau_dh (or rho_dh) of the fitted model and the quadrature error estimate."""
+        x_in = unit_vectors_deg(self.theta_in_deg, self.phi_in_deg)
+        return model_hemispherical(self.model, self.params, x_in, **kwargs)
+
+    def to_dict(self, include_residuals: bool = False) -> dict:
+        r = self.residuals[~self.outlier]
+        d = {
+            "theta_in_deg": float(self.theta_in_deg), "phi_in_deg": float(self.phi_in_deg),
+            "side": self.side, "model": self.model.spec,
+            "params": self.param_dict(), "sigma": self.sigma_dict(),
+            "covariance": [[float(v) for v in row] for row in self.covariance],
+            "chi2": float(self.chi2), "dof": int(self.dof), "chi2_per_dof": self.chi2_per_dof,
+            "n_points": int(self.n_points), "n_outliers": self.n_outliers,
+            "residual_rms": float(np.sqrt(np.mean(r ** 2))) if r.size else None,
+            "residual_max_abs": float(np.max(np.abs(r))) if r.size else None,
+            "converged": bool(self.converged), "message": self.message,
+            "fixed": list(self.fixed), "at_bound": list(self.at_bound),
+            "undetermined": list(self.undetermined), "warnings": list(self.warnings),
+            "loss": self.loss, "nfev": int(self.nfev),
+        }
+        if include_residuals:
+            d["point_index"] = [int(i) for i in self.point_index]
+            d["residuals"] = [float(v) for v in self.residuals]
+            d["outlier"] = [bool(v) for v in self.outlier]
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "IncidenceFit":
+        model = make_model(d["model"], d["side"])
+        names = model.param_names
+        n = int(d["n_points"])
+        idx = np.asarray(d.get("point_index", []), dtype=int)
+        res = np.asarray(d.get("residuals", []), dtype=float)
+        out = np.asarray(d.get("outlier", []), dtype=bool)
+        if res.size != n:             # residuals not stored: an empty record of them
+            idx, res, out = np.zeros(0, int), np.zeros(0), np.zeros(0, bool)
+        return cls(theta_in_deg=float(d["theta_in_deg"]), phi_in_deg=float(d["phi_in_deg"]), model=model,
+                   params=np.array([d["params"][k] for k in names], dtype=float),
+                   sigma=tuple(d["sigma"][k] for k in names),
+                   covariance=np.asarray(d["covariance"], dtype=float), chi2=float(d["chi2"]),
+                   dof=int(d["dof"]), n_points=n, point_index=idx, residuals=res, outlier=out,
+                   converged=bool(d["converged"]), message=d["message"], fixed=tuple(d["fixed"]),
+                   at_bound=tuple(d["at_bound"]), undetermined=tuple(d["undetermined"]),
+                   warnings=tuple(d["warnings"]), loss=d["loss"], nfev=int(d["nfev"]))
+
+
+def side_points(inc: IncidenceBRTF, side: str) -> np.ndarray:
+    """Indices of an incidence's points in one hemisphere (theta_out = 90 belongs to neither)."""
+    t = inc.theta_out_deg
+    return np.flatnonzero(t > 90.0) if side == "transmission" else np.flatnonzero(t < 90.0)
+
+
+def _check_data(inc: IncidenceBRTF, idx: np.ndarray, side: str):
+    where = f"incidence theta_in={inc.theta_in_deg:g} deg, phi_in={inc.phi_in_deg:g} deg, {side}"
+    if not (0.0 <= inc.theta_in_deg < 90.0):
+        raise ValueError(f"{where}: the fit handles front incidence, theta_in in [0, 90) deg")
+    f, s = inc.brtf[idx], inc.sigma[idx]
+    for name, arr in (("brtf", f), ("sigma", s), ("theta_out_deg", inc.theta_out_deg[idx]),
+                      ("phi_out_deg", inc.phi_out_deg[idx])):
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise ValueError(f"{where}: {bad.size} non-finite {name} values (first at point {idx[bad[0]]})")
+    bad = np.flatnonzero(s <= 0.0)
+    if bad.size:
+        raise ValueError(f"{where}: {bad.size} points with sigma <= 0 (first at point {idx[bad[0]]}); "
+                         f"a weighted fit needs a positive sigma per point")
+
+
+def fit_incidence(inc: IncidenceBRTF, model: Model | str, *, side: str | None = None,
+                  loss: str = "soft_l1", f_scale: float = 3.0, outlier_threshold: float = 6.0,
+                  x0=None, fixed: dict | None = None, n_starts: int = 3,
+                  max_nfev: int | None = None) -> IncidenceFit:
+    """Fit `model` to the points of `inc` on the model's side (see the module docstring).
+
+    model: a Model or a specification string (then `side`, default 'transmission').
+    fixed: {parameter name: value} held fixed.  x0: one start vector instead of the
+    model's start values.  Raises ValueError on unusable data (too few points, sigma <= 0,
+    non-finite values).
+    """
+    if isinstance(model, str):
+        model = make_model(model, side or "transmission")
+    elif side is not None and side != model.side:
+        raise ValueError(f"side={side!r} contradicts the model's side {model.side!r}")
+    if loss not in LOSSES:
+        raise ValueError(f"loss must be one of {LOSSES}, got {loss!r}")
+    if not (f_scale > 0 and outlier_threshold > 0):
+        raise ValueError("f_scale and outlier_threshold must be positive")
+    side = model.side
+    idx = side_points(inc, side)
+    _check_data(inc, idx, side)
+    names = model.param_names
+    fixed = dict(fixed or {})
+    unknown = set(fixed) - set(names)
+    if unknown:
+        raise ValueError(f"fixed parameters {sorted(unknown)} are not parameters of {model.spec} {names}")
+    n_free = model.n_params - len(fixed)
+    if idx.size < n_free + 1:
+        raise ValueError(f"incidence theta_in={inc.theta_in_deg:g} deg, {side}: {idx.size} points for "
+                         f"{n_free} free parameters of {model.spec}; need at least {n_free + 1}")
+
+    x_in = unit_vectors_deg(inc.theta_in_deg, inc.phi_in_deg)
+    x_out = unit_vectors_deg(inc.theta_out_deg[idx], inc.phi_out_deg[idx])
+    frame = side_frame(x_in, x_out, side)
+    f, s = inc.brtf[idx], inc.sigma[idx]
+
+    if x0 is not None:
+        starts = [model.clip_to_bounds(model.check_params(x0))]
+    else:
+        starts = model.initial_guesses(frame, f, s)[:max(1, n_starts)]
+    for k, v in fixed.items():
+        j = names.index(k)
+        for st in starts:
+            st[j] = v
+
+    state = _Solver(model, frame, f, s, max_nfev)
+    fixed_mask = np.array([n in fixed for n in names])
+    notes: list[str] = []
+
+    # 1. robust fit from each start
+    best = None
+    for st in starts:
+        r = state.solve(st, fixed_mask, loss, f_scale)
+        if best is None or r.cost < best.cost:
+            best = r
+    p_robust = state.full(best.x, fixed_mask, starts[0])
+
+    # 2. outliers relative to the robust scale
+    resid = state.residuals(p_robust)
+    mad = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+    outlier = np.abs(resid) > outlier_threshold * max(1.0, mad)
+    if np.count_nonzero(~outlier) < n_free + 1:
+        outlier[:] = False
+        notes.append("outlier rejection skipped: it would leave too few points")
+    keep = ~outlier
+
+    # 3. linear refit, repeated while degenerate parameters are found and fixed
+    degenerate: list[str] = []
+    params = p_robust
+    for _ in range(model.n_params + 1):
+        res = state.solve(params, fixed_mask, "linear", 1.0, keep=keep, jac="3-point")
+        params = state.full(res.x, fixed_mask, params)
+        cov, sig, at_bound, undetermined = _covariance(model, res, fixed_mask, params)
+        newly = _vanished(model, params, sig, fixed_mask, at_bound)
+        if not newly:
+            break
+        for amp, deps in newly.items():
+            j = names.index(amp)
+            sig_txt = f" +- {sig[j]:.3g}" if sig[j] is not None else ""
+            notes.append(f"{amp} = {params[j]:.4g}{sig_txt} is consistent with 0: the term it scales vanishes, "
+                         f"so {', '.join(deps)} are not determined and were held at "
+                         f"{', '.join(f'{params[names.index(d)]:.4g}' for d in deps)}")
+            for d in deps:
+                fixed_mask[names.index(d)] = True
+                degenerate.append(d)
+
+    resid = state.residuals(params)
+    chi2 = float(np.sum(resid[keep] ** 2))
+    n_fit = int(np.count_nonzero(~fixed_mask)) - len(at_bound) - len(undetermined)
+    dof = int(np.count_nonzero(keep)) - max(n_fit, 0)
+    warnings = list(notes)
+    if at_bound:
+        warnings.append(f"at a bound (left out of the covariance): {', '.join(at_bound)}")
+    if undetermined:
+        warnings.append(f"not determined by the data (singular J^T J): {', '.join(undetermined)}")
+    corr = _strong_correlations(names, cov)
+    if corr:
+        warnings.append("strongly correlated: " + "; ".join(corr))
+    converged = bool(res.status > 0)
+    message = res.message if converged else f"not converged: {res.message}"
+    if np.count_nonzero(outlier):
+        warnings.append(f"{np.count_nonzero(outlier)} outliers beyond {outlier_threshold:g} robust sigma "
+                        f"left out of the linear refit")
+    return IncidenceFit(theta_in_deg=float(inc.theta_in_deg), phi_in_deg=float(inc.phi_in_deg), model=model,
+                        params=params, sigma=sig, covariance=cov, chi2=chi2, dof=dof, n_points=int(idx.size),
+                        point_index=idx, residuals=resid, outlier=outlier, converged=converged,
+                        message=message, fixed=tuple(n for n, m in zip(names, fixed_mask) if m and n not in degenerate)
+                        + tuple(degenerate),
+                        at_bound=tuple(at_bound), undetermined=tuple(undetermined), warnings=tuple(warnings),
+                        loss=loss, nfev=int(state.nfev))
+
+
+class _Solver:
+    """least_squares over the free parameters of a model for one data set."""
+
+    def __init__(self, model: Model, frame, f, s, max_nfev):
+        self.model, self.frame, self.f, self.s = model, frame, f, s
+        self.max_nfev = max_nfev
+        self.nfev = 0
+
+    def residuals(self, params):
+        return (self.model.brtf_frame(params, self.frame) - self.f) / self.s
+
+    @staticmethod
+    def full(x_free, fixed_mask, template):
+        p = np.array(template, dtype=float)
+        p[~fixed_mask] = x_free
+        return p
+
+    def solve(self, start, fixed_mask, loss, f_scale, keep=None, jac="2-point"):
+        model = self.model
+        free = ~fixed_mask
+        lo, hi = model.lower[free], model.upper[free]
+        template = np.array(start, dtype=float)
+        x0 = model.clip_to_bounds(template)[free]
+        sel = slice(None) if keep is None else keep
+
+        def fun(x):
+            return self.residuals(self.full(x, fixed_mask, template))[sel]
+
+        res = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", x_scale="jac",
+                            loss=loss, f_scale=f_scale, max_nfev=self.max_nfev)
+        self.nfev += int(res.nfev)
+        return res
+
+
+def _covariance(model: Model, res, fixed_mask, params):
+    """Covariance (P, P), sigmas, parameters at a bound, undetermined parameters."""
+    names = model.param_names
+    free_idx = np.flatnonzero(~fixed_mask)
+    cov = np.zeros((model.n_params, model.n_params))
+    sig: list = [None] * model.n_params
+    at_bound = [names[free_idx[k]] for k, a in enumerate(res.active_mask) if a != 0]
+    use = np.array([a == 0 for a in res.active_mask], dtype=bool)
+    undetermined: list[str] = []
+    J = np.asarray(res.jac, dtype=float)[:, use]
+    cols = free_idx[use]
+    if J.shape[1]:
+        norms = np.linalg.norm(J, axis=0)
+        zero = norms == 0.0
+        for k in np.flatnonzero(zero):
+            undetermined.append(names[cols[k]])
+        Jn = J[:, ~zero] / norms[~zero]
+        cols_nz = cols[~zero]
+        if Jn.shape[1]:
+            u, sv, vt = np.linalg.svd(Jn, full_matrices=False)
+            tol = sv[0] * max(Jn.shape) * np.finfo(float).eps * 1e3
+            small = sv <= tol
+            if np.any(small):
+                null = np.abs(vt[small]).max(axis=0)
+                for k in np.flatnonzero(null > 0.3):
+                    undetermined.append(names[cols_nz[k]])
+            inv_s2 = np.where(small, 0.0, 1.0 / np.where(small, 1.0, sv) ** 2)
+            c = (vt.T * inv_s2) @ vt / np.outer(norms[~zero], norms[~zero])
+            for a, ia in enumerate(cols_nz):
+                for b, ib in enumerate(cols_nz):
+                    cov[ia, ib] = c[a, b]
+    for n in undetermined:
+        j = names.index(n)
+        cov[j, :] = 0.0
+        cov[:, j] = 0.0
+    for j in range(model.n_params):
+        if names[j] not in undetermined and cov[j, j] > 0 and math.isfinite(cov[j, j]):
+            sig[j] = float(np.sqrt(cov[j, j]))
+    return cov, tuple(sig), at_bound, undetermined
+
+
+def _vanished(model: Model, params, sig, fixed_mask, at_bound) -> dict[str, list[str]]:
+    """{amplitude: [dependent parameters still free]} for amplitudes consistent with 0."""
+    names = model.param_names
+    out: dict[str, list[str]] = {}
+    for dep, amp in model.amplitude_of.items():
+        j, d = names.index(amp), names.index(dep)
+        if fixed_mask[d]:
+            continue
+        a, sa = params[j], sig[j]
+        lower = model.parameters[j].lower
+        zero_at_bound = amp in at_bound and lower == 0.0 and abs(a) <= 1e-12 + 1e-9 * abs(model.parameters[j].upper)
+        if zero_at_bound or (sa is not None and abs(a) < 2.0 * sa) or (fixed_mask[j] and a == 0.0):
+            out.setdefault(amp, []).append(dep)
+    return out
+
+
+def _strong_correlations(names, cov, limit: float = 0.999) -> list[str]:
+    d = np.sqrt(np.diag(cov))
+    out = []
+    for a in range(len(names)):
+        for b in range(a + 1, len(names)):
+            if d[a] > 0 and d[b] > 0:
+                r = cov[a, b] / (d[a] * d[b])
+                if abs(r) > limit:
+                    out.append(f"{names[a]}/{names[b]} r = {r:+.4f}")
+    return out
