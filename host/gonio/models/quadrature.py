@@ -1,7 +1,7 @@
 """Hemispherical integrals of a model, e.g. tau_dh = integral BRTF cos(theta_out) dOmega [2.59].
 
 The nodes are Gauss-Legendre in the polar angle about an axis of our choice (the lobe
-axis of a peaked model) times the trapezoid rule in its azimuth, over the whole
+axis of a peaked model; two panels split at 90 deg from it) times the trapezoid rule in its azimuth, over the whole
 sphere; the integrand carries the factor max(cos, 0) to the outgoing hemisphere's
 normal, which vanishes at the equator, so the cut costs only a kink.  Nodes cluster
 quadratically at the axis, where a narrow lobe lives.  The level is doubled until two
@@ -37,9 +37,11 @@ def sphere_nodes(n_theta: int, n_phi: int, axis=(0.0, 0.0, 1.0)) -> tuple[np.nda
     polar angle measured from `axis`."""
     if n_theta < 2 or n_phi < 3:
         raise ValueError(f"need n_theta >= 2 and n_phi >= 3, got {n_theta}, {n_phi}")
-    x, w = _gauss_legendre(int(n_theta))
-    t = 0.5 * np.pi * (x + 1.0)                   # polar angle in [0, pi]
-    wt = 0.5 * np.pi * w * np.sin(t)
+    # two Gauss-Legendre panels, [0, pi/2] and [pi/2, pi]: a model cut off at 90 deg from
+    # its axis (cosgauss's if(1 - t, ...)) then jumps on a panel boundary, not inside one
+    x, w = _gauss_legendre(max(1, int(n_theta) // 2))
+    t = np.concatenate([0.25 * np.pi * (x + 1.0), 0.25 * np.pi * (x + 3.0)])
+    wt = np.concatenate([w, w]) * 0.25 * np.pi * np.sin(t)
     p = (np.arange(n_phi) + 0.5) * (2.0 * np.pi / n_phi)
     u, v, a = _basis(np.asarray(axis, dtype=float))
     st, ct = np.sin(t)[:, None, None], np.cos(t)[:, None, None]
@@ -62,7 +64,7 @@ def projected_nodes(side: str, n_theta: int, n_phi: int, axis=None) -> tuple[np.
     return dirs[keep], (w * c)[keep]
 
 
-def integrate_projected(func, side: str, axis=None, rtol: float = 1e-7, atol: float = 1e-10,
+def integrate_projected(func, side: str, axis=None, rtol: float = 1e-6, atol: float = 1e-10,
                         n_start: tuple[int, int] = (64, 128), max_level: int = 4) -> tuple[float, float]:
     """integral of func(x_out) cos dOmega over one hemisphere, with an error estimate.
 

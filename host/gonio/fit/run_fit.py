@@ -1,0 +1,202 @@
+"""Fit a whole reduced run: every incidence, then the two-stage model, then the checks.
+This is what `gonio fit run.h5 --model cosgauss -o fit.json` does and writes.
+
+fit.json (format "gonio-fit", version 1), all angles in degrees, BRTF in 1/sr:
+
+    sample_name, settings {model, reflection_model, degree, loss, f_scale, ...}
+    incidences: [per-incidence fit: theta_in_deg, phi_in_deg, side, model, params{}, sigma{}
+                 (null where fixed or undetermined), covariance, chi2, dof, chi2_per_dof,
+                 n_points, n_outliers, residual_rms, residual_max_abs, converged, message,
+                 fixed[], at_bound[], undetermined[], warnings[], tau_model, ...]
+    failures:   [{theta_in_deg, phi_in_deg, side, reason}]   incidences that could not be fitted
+    summary:    [per incidence: tau/rho measured (TauBudget, if any) +- sigma, of the
+                 per-incidence fit, of the two-stage model; chi2_per_dof of the two-stage
+                 model on the incidence's data]
+    model:      the two-stage model (format "gonio-two-stage-model", see models/two_stage.py)
+    checks:     {energy, abbe, negativity}: rows, violations, ok
+
+No NaN or infinity is written (json allow_nan=False); missing values are null.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import pathlib
+
+import numpy as np
+
+import gonio
+from gonio.reduced import IncidenceBRTF, ReducedRun
+
+from ..models.directions import unit_vectors_deg
+from ..models.registry import make_model
+from ..models.two_stage import FORMAT as MODEL_FORMAT
+from ..models.two_stage import TwoStageModel
+from .conservation import CheckReport, check_abbe, check_energy, check_negativity, hemispherical
+from .per_incidence import IncidenceFit, fit_incidence, side_points
+from .two_stage import fit_side_model
+
+FORMAT = "gonio-fit"
+VERSION = 1
+
+
+@dataclasses.dataclass
+class FitFailure:
+    """An incidence and side that could not be fitted, and why."""
+
+    theta_in_deg: float
+    phi_in_deg: float
+    side: str
+    reason: str
+
+
+@dataclasses.dataclass
+class RunFit:
+    """Everything `gonio fit` produces for one run."""
+
+    sample_name: str
+    fits: list[IncidenceFit]
+    failures: list[FitFailure]
+    model: TwoStageModel
+    checks: dict[str, CheckReport]
+    summary: list[dict]
+    settings: dict
+
+    def fits_for(self, side: str) -> list[IncidenceFit]:
+        return [f for f in self.fits if f.side == side]
+
+    def to_dict(self, include_residuals: bool = False) -> dict:
+        incs = []
+        for f in self.fits:
+            d = f.to_dict(include_residuals)
+            tau, err = f.hemispherical()
+            d["hemispherical_model"] = tau
+            d["hemispherical_model_quadrature_error"] = err
+            incs.append(d)
+        return {
+            "format": FORMAT, "version": VERSION, "generator": f"gonio {gonio.__version__} (gonio.fit.run_fit)",
+            "sample_name": self.sample_name, "settings": self.settings,
+            "incidences": incs,
+            "failures": [dataclasses.asdict(x) for x in self.failures],
+            "summary": self.summary,
+            "model": self.model.to_dict(),
+            "checks": {k: v.to_dict() for k, v in self.checks.items()},
+        }
+
+    def write_json(self, path, include_residuals: bool = False) -> pathlib.Path:
+        path = pathlib.Path(path)
+        path.write_text(json.dumps(_clean(self.to_dict(include_residuals)), indent=1, allow_nan=False) + "\n")
+        return path
+
+
+def _clean(obj):
+    """Replace non-finite floats by None and numpy scalars by Python ones (for JSON)."""
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    return obj
+
+
+def model_chi2(model: TwoStageModel, inc: IncidenceBRTF, sides) -> tuple[float, int]:
+    """chi^2 and number of points of the two-stage model on an incidence's data."""
+    chi2, n = 0.0, 0
+    for side in sides:
+        idx = side_points(inc, side)
+        if idx.size == 0:
+            continue
+        pred = model.brtf(unit_vectors_deg(inc.theta_in_deg, inc.phi_in_deg),
+                          unit_vectors_deg(inc.theta_out_deg[idx], inc.phi_out_deg[idx]))
+        chi2 += float(np.sum(((pred - inc.brtf[idx]) / inc.sigma[idx]) ** 2))
+        n += idx.size
+    return chi2, n
+
+
+def fit_run(run: ReducedRun, model: str = "cosgauss", *, reflection_model: str | None = None,
+            degree="auto", loss: str = "soft_l1", f_scale: float = 3.0, outlier_threshold: float = 6.0,
+            run_checks: bool = True) -> RunFit:
+    """Fit every incidence of `run` with `model` on the transmission side (and
+    `reflection_model` on the reflection side, if given), build the two-stage model and
+    check it (energy, Abbe, negativity)."""
+    if not run.incidences:
+        raise ValueError(f"run {run.sample_name!r} has no incidences")
+    specs = {"transmission": model}
+    if reflection_model:
+        specs["reflection"] = reflection_model
+    for side, spec in specs.items():
+        make_model(spec, side)           # a bad specification fails before any fitting
+    fits: list[IncidenceFit] = []
+    failures: list[FitFailure] = []
+    for inc in run.incidences:
+        for side, spec in specs.items():
+            try:
+                f = fit_incidence(inc, make_model(spec, side), loss=loss, f_scale=f_scale,
+                                  outlier_threshold=outlier_threshold)
+            except ValueError as exc:
+                failures.append(FitFailure(float(inc.theta_in_deg), float(inc.phi_in_deg), side, str(exc)))
+                continue
+            if not f.converged:
+                failures.append(FitFailure(f.theta_in_deg, f.phi_in_deg, side, f.message))
+            fits.append(f)
+    parts = {}
+    for side in specs:
+        side_fits = [f for f in fits if f.side == side]
+        if not any(f.converged for f in side_fits):
+            raise ValueError(f"no incidence of run {run.sample_name!r} could be fitted on the {side} side: "
+                             + "; ".join(x.reason for x in failures if x.side == side))
+        parts[side] = fit_side_model(side_fits, degree)
+    thetas = [f.theta_in_deg for f in fits if f.converged]
+    two = TwoStageModel(theta_in_range_deg=(min(thetas), max(thetas)), transmission=parts.get("transmission"),
+                        reflection=parts.get("reflection"), sample_name=run.sample_name,
+                        metadata={"fitted_incidences_deg": sorted(set(thetas))})
+    summary = []
+    for inc in run.incidences:
+        row = {"theta_in_deg": float(inc.theta_in_deg), "phi_in_deg": float(inc.phi_in_deg)}
+        for side, key, budget in (("transmission", "tau", inc.tau), ("reflection", "rho", inc.rho)):
+            if budget is not None:
+                row[f"{key}_measured"] = budget.value
+                row[f"{key}_measured_sigma"] = budget.sigma
+            fit = next((f for f in fits if f.side == side and f.theta_in_deg == inc.theta_in_deg
+                        and f.phi_in_deg == inc.phi_in_deg), None)
+            if fit is not None:
+                row[f"{key}_fit"] = fit.hemispherical()[0]
+            if two.part(side) is not None and 0.0 <= inc.theta_in_deg < 90.0:
+                row[f"{key}_model"] = hemispherical(two, side, inc.theta_in_deg, inc.phi_in_deg)[0]
+        chi2, n = model_chi2(two, inc, specs)
+        row["model_chi2_per_point"] = chi2 / n if n else None
+        summary.append(row)
+    checks = {}
+    if run_checks:
+        checks = {"energy": check_energy(two), "abbe": check_abbe(two), "negativity": check_negativity(two)}
+    settings = {"model": model, "reflection_model": reflection_model, "degree": degree if not isinstance(degree, dict)
+                else dict(degree), "loss": loss, "f_scale": f_scale, "outlier_threshold": outlier_threshold}
+    return RunFit(sample_name=run.sample_name, fits=fits, failures=failures, model=two, checks=checks,
+                  summary=summary, settings=settings)
+
+
+def read_fit_json(path) -> tuple[TwoStageModel, list[IncidenceFit], dict]:
+    """The two-stage model, the per-incidence fits and the whole document of a fit.json;
+    a bare two-stage model file (format gonio-two-stage-model) gives no per-incidence fits."""
+    path = pathlib.Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read a fit file: {exc}") from exc
+    fmt = doc.get("format") if isinstance(doc, dict) else None
+    if fmt == MODEL_FORMAT:
+        return TwoStageModel.from_dict(doc), [], doc
+    if fmt != FORMAT:
+        raise ValueError(f"{path}: format is {fmt!r}, expected {FORMAT!r} or {MODEL_FORMAT!r}")
+    if doc.get("version") != VERSION:
+        raise ValueError(f"{path}: {FORMAT} version {doc.get('version')} not supported (expected {VERSION})")
+    fits = [IncidenceFit.from_dict(d) for d in doc["incidences"]]
+    return TwoStageModel.from_dict(doc["model"]), fits, doc

@@ -1,0 +1,85 @@
+"""Second stage of the fit [5.2.2]: each parameter of the per-incidence fits as a linear or
+cubic polynomial in theta_in (dissertation fig. 6.15), weighted by the parameter sigmas.
+
+degree: 1, 3, 'auto' or {parameter: degree}.  'auto' takes the cubic when at least five
+incidences determine the parameter and the cubic lowers chi^2 by more than 4 (Akaike's
+criterion for two more coefficients), else the linear.  With fewer incidences than a
+degree needs, the degree drops (to a constant for a single incidence) and the curve says
+so in its note.  Incidences where a parameter was fixed, undetermined or the fit did not
+converge do not enter that parameter's curve.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.two_stage import X_SCALE_DEG, ParameterCurve, SideModel
+from .per_incidence import IncidenceFit
+
+DEGREES = (0, 1, 3)
+
+
+def _weighted_polyfit(x, y, w, degree):
+    """Coefficients (low order first) and chi^2 of a weighted polynomial fit."""
+    cols = np.stack([x ** k for k in range(degree + 1)], axis=-1)
+    coef, *_ = np.linalg.lstsq(cols * w[:, None], y * w, rcond=None)
+    chi2 = float(np.sum(((cols @ coef - y) * w) ** 2))
+    return coef, chi2
+
+
+def fit_parameter_curve(name: str, theta_in_deg, values, sigmas, degree="auto") -> ParameterCurve:
+    """One parameter against theta_in; sigmas may contain None (then unweighted)."""
+    t = np.asarray(theta_in_deg, dtype=float)
+    v = np.asarray(values, dtype=float)
+    if t.size == 0:
+        raise ValueError(f"parameter {name}: no incidence determines it")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+        raise ValueError(f"parameter {name}: non-finite theta_in or value")
+    have_sigma = all(s is not None and s > 0 for s in sigmas)
+    w = np.array([1.0 / s for s in sigmas]) if have_sigma else np.ones_like(v)
+    x = t / X_SCALE_DEG
+    n_distinct = np.unique(np.round(t, 9)).size
+    notes = [] if have_sigma else ["unweighted (a sigma was missing)"]
+    if degree == "auto":
+        if n_distinct >= 5:
+            c1, chi1 = _weighted_polyfit(x, v, w, 1)
+            c3, chi3 = _weighted_polyfit(x, v, w, 3)
+            deg = 3 if chi1 - chi3 > 4.0 else 1
+        else:
+            deg = 1
+    else:
+        if degree not in DEGREES:
+            raise ValueError(f"degree must be one of {DEGREES} or 'auto', got {degree!r}")
+        deg = degree
+    if deg > n_distinct - 1:
+        notes.append(f"degree {deg} lowered to {n_distinct - 1}: only {n_distinct} incidences")
+        deg = n_distinct - 1
+    coef, chi2 = _weighted_polyfit(x, v, w, deg)
+    dof = v.size - (deg + 1)
+    return ParameterCurve(name=name, coefficients=coef, chi2_per_dof=(chi2 / dof if dof > 0 and have_sigma else None),
+                          n_incidences=int(v.size), note="; ".join(notes))
+
+
+def fit_side_model(fits: list[IncidenceFit], degree="auto") -> SideModel:
+    """The curves of every parameter of one side's per-incidence fits."""
+    if not fits:
+        raise ValueError("no per-incidence fits to build a two-stage model from")
+    model = fits[0].model
+    for f in fits:
+        if f.model.spec != model.spec or f.side != model.side:
+            raise ValueError(f"all fits must use the same model and side; got {f.model.spec}/{f.side} "
+                             f"and {model.spec}/{model.side}")
+    curves = []
+    for k, name in enumerate(model.param_names):
+        deg = degree.get(name, "auto") if isinstance(degree, dict) else degree
+        usable = [f for f in fits if f.converged and f.sigma[k] is not None
+                  and name not in f.fixed and name not in f.undetermined]
+        if usable:
+            curve = fit_parameter_curve(name, [f.theta_in_deg for f in usable], [f.params[k] for f in usable],
+                                        [f.sigma[k] for f in usable], deg)
+        else:
+            # nothing determines it anywhere: hold it at the median of what the fits used
+            vals = np.array([f.params[k] for f in fits])
+            curve = ParameterCurve(name=name, coefficients=[float(np.median(vals))], n_incidences=0,
+                                   note="not determined at any incidence: constant at the median of the fits")
+        curves.append(curve)
+    return SideModel(model=model, curves=curves)
