@@ -10,9 +10,11 @@ chi^2 = sum ((f_i - model_i) / sigma_i)^2 is minimised with scipy's least_square
 3. a refit with the linear loss on the rest, from the robust solution, whose Jacobian
    (3-point differences) gives the covariance (J^T J)^-1.
 
-Degenerate parameters are handled, not hidden: when an amplitude is consistent with 0
-(within 2 sigma, or at its bound 0) the parameters it controls (a lobe's width and tilt)
-are fixed and the fit repeated, and the result says so; parameters at a bound are left
+Degenerate parameters are handled, not hidden: when an amplitude is not clearly
+significant (within 5 sigma of 0, or at its bound) the fit is repeated without its term;
+if chi^2 rises by less than the 99.7 % quantile of chi^2 for the term's parameters, the
+data do not support the term, the parameters it controls (a lobe's width and tilt) are
+fixed and the amplitude refitted alone, and the result says so; parameters at a bound are left
 out of the covariance; a (near) singular J^T J marks the parameters in its null space as
 undetermined; strong correlations (|r| > 0.999) are reported.  Sigmas of undetermined or
 fixed parameters are None, never NaN or inf.
@@ -24,6 +26,7 @@ import math
 
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.stats import chi2 as chi2_dist
 
 from gonio.reduced import IncidenceBRTF
 
@@ -221,25 +224,45 @@ def fit_incidence(inc: IncidenceBRTF, model: Model | str, *, side: str | None = 
         notes.append("outlier rejection skipped: it would leave too few points")
     keep = ~outlier
 
-    # 3. linear refit, repeated while degenerate parameters are found and fixed
+    # 3. linear refit, repeated while a term the data do not support is found: its shape
+    #    parameters are then fixed (likelihood-ratio test against the fit without the term)
     degenerate: list[str] = []
     params = p_robust
+    tested: set[str] = set()
     for _ in range(model.n_params + 1):
         res = state.solve(params, fixed_mask, "linear", 1.0, keep=keep, jac="3-point")
         params = state.full(res.x, fixed_mask, params)
         cov, sig, at_bound, undetermined = _covariance(model, res, fixed_mask, params)
-        newly = _vanished(model, params, sig, fixed_mask, at_bound)
-        if not newly:
+        chi2_full = float(np.sum(state.residuals(params)[keep] ** 2))
+        found = None
+        for amp, deps in _weak_terms(model, params, sig, fixed_mask, at_bound, tested):
+            tested.add(amp)
+            trial_mask = fixed_mask.copy()
+            trial = params.copy()
+            trial[names.index(amp)] = 0.0
+            for d in [amp] + deps:
+                trial_mask[names.index(d)] = True
+            if np.all(trial_mask):
+                chi2_0 = float(np.sum(state.residuals(trial)[keep] ** 2))
+            else:
+                r0 = state.solve(trial, trial_mask, "linear", 1.0, keep=keep)
+                chi2_0 = float(np.sum(state.residuals(state.full(r0.x, trial_mask, trial))[keep] ** 2))
+            limit = float(chi2_dist.ppf(0.997, len(deps) + 1))
+            if chi2_0 - chi2_full < limit:
+                found = (amp, deps, chi2_0 - chi2_full, limit)
+                break
+        if found is None:
             break
-        for amp, deps in newly.items():
-            j = names.index(amp)
-            sig_txt = f" +- {sig[j]:.3g}" if sig[j] is not None else ""
-            notes.append(f"{amp} = {params[j]:.4g}{sig_txt} is consistent with 0: the term it scales vanishes, "
-                         f"so {', '.join(deps)} are not determined and were held at "
-                         f"{', '.join(f'{params[names.index(d)]:.4g}' for d in deps)}")
-            for d in deps:
-                fixed_mask[names.index(d)] = True
-                degenerate.append(d)
+        amp, deps, dchi2, limit = found
+        j = names.index(amp)
+        sig_txt = f" +- {sig[j]:.3g}" if sig[j] is not None else ""
+        notes.append(f"{amp} = {params[j]:.4g}{sig_txt}: the term it scales is not supported by the data "
+                     f"(chi^2 rises by only {dchi2:.3g} < {limit:.3g} without it), so {', '.join(deps)} "
+                     f"are not determined and were held at "
+                     f"{', '.join(f'{params[names.index(d)]:.4g}' for d in deps)}; {amp} stays free")
+        for d in deps:
+            fixed_mask[names.index(d)] = True
+            degenerate.append(d)
 
     resid = state.residuals(params)
     chi2 = float(np.sum(resid[keep] ** 2))
@@ -342,20 +365,30 @@ def _covariance(model: Model, res, fixed_mask, params):
     return cov, tuple(sig), at_bound, undetermined
 
 
-def _vanished(model: Model, params, sig, fixed_mask, at_bound) -> dict[str, list[str]]:
-    """{amplitude: [dependent parameters still free]} for amplitudes consistent with 0."""
+def _weak_terms(model: Model, params, sig, fixed_mask, at_bound, tested) -> list[tuple[str, list[str]]]:
+    """[(amplitude, [its free shape parameters])] for amplitudes not clearly significant
+    (at a bound, without a sigma, or within 5 sigma of 0), least significant first."""
     names = model.param_names
-    out: dict[str, list[str]] = {}
+    groups: dict[str, list[str]] = {}
     for dep, amp in model.amplitude_of.items():
-        j, d = names.index(amp), names.index(dep)
-        if fixed_mask[d]:
+        if not fixed_mask[names.index(dep)]:
+            groups.setdefault(amp, []).append(dep)
+    out = []
+    for amp, deps in groups.items():
+        j = names.index(amp)
+        if amp in tested:
             continue
-        a, sa = params[j], sig[j]
-        lower = model.parameters[j].lower
-        zero_at_bound = amp in at_bound and lower == 0.0 and abs(a) <= 1e-12 + 1e-9 * abs(model.parameters[j].upper)
-        if zero_at_bound or (sa is not None and abs(a) < 2.0 * sa) or (fixed_mask[j] and a == 0.0):
-            out.setdefault(amp, []).append(dep)
-    return out
+        if fixed_mask[j]:
+            if params[j] == 0.0:
+                out.append((0.0, amp, deps))
+            continue
+        sa = sig[j]
+        if amp in at_bound or sa is None:
+            out.append((0.0, amp, deps))
+        elif abs(params[j]) < 5.0 * sa:
+            out.append((abs(params[j]) / sa, amp, deps))
+    out.sort(key=lambda t: t[0])
+    return [(amp, deps) for _, amp, deps in out]
 
 
 def _strong_correlations(names, cov, limit: float = 0.999) -> list[str]:
