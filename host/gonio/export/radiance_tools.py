@@ -52,17 +52,20 @@ def environment(extra_raypath=()) -> dict:
 
 
 def run_tool(name: str, args, *, input_text: str | None = None, cwd=None, extra_raypath=(),
-             timeout: float = 1800.0) -> subprocess.CompletedProcess:
-    """Run a Radiance binary; raises RadianceToolError on a non-zero exit status."""
+             timeout: float = 1800.0, binary_output: bool = False) -> subprocess.CompletedProcess:
+    """Run a Radiance binary; raises RadianceToolError on a non-zero exit status.
+    stdout is text, or bytes with binary_output (pabopto2bsdf writes a binary SIR)."""
     cmd = [str(tool(name)), *(str(a) for a in args)]
     try:
-        proc = subprocess.run(cmd, input=input_text, capture_output=True, text=True, cwd=cwd,
-                              env=environment(extra_raypath), timeout=timeout)
+        proc = subprocess.run(cmd, input=None if input_text is None else input_text.encode(),
+                              capture_output=True, cwd=cwd, env=environment(extra_raypath), timeout=timeout)
     except subprocess.TimeoutExpired as exc:
         raise RadianceToolError(f"{name} did not finish within {timeout:g} s: {' '.join(cmd)}") from exc
+    stderr = proc.stderr.decode(errors="replace")
+    stdout = proc.stdout if binary_output else proc.stdout.decode(errors="replace")
     if proc.returncode != 0:
-        raise RadianceToolError(f"{name} failed with status {proc.returncode}: {' '.join(cmd)}\n{proc.stderr.strip()}")
-    return proc
+        raise RadianceToolError(f"{name} failed with status {proc.returncode}: {' '.join(cmd)}\n{stderr.strip()}")
+    return subprocess.CompletedProcess(cmd, proc.returncode, stdout, stderr)
 
 
 def have_radiance() -> bool:
@@ -72,3 +75,36 @@ def have_radiance() -> bool:
     except RadianceToolError:
         return False
     return shutil.which(str(tool("rcalc"))) is not None
+
+
+def check_bsdf(path) -> dict:
+    """Run Radiance's checkBSDF on an XML file and parse its report:
+    {'type': 'Klems_Full', 'components': {'Ext->Int Trans': {'lambertian_percent': 12.6,
+    'max_hemispherical_percent': 50.0, 'min_angle_deg': 8.56}, ...},
+    'reciprocity_percent': {'Transmission': (min, avg, max), ...}, 'text': the report}."""
+    proc = run_tool("checkBSDF", [str(path)])
+    text = proc.stdout
+    out: dict = {"text": text, "components": {}, "reciprocity_percent": {}}
+    section = None
+    for line in text.splitlines():
+        if line.startswith("Type:"):
+            out["type"] = line.split(":", 1)[1].strip()
+        elif line.startswith("Component\tLambertian"):
+            section = "components"
+        elif line.startswith("Component\tReciprocity"):
+            section = "reciprocity"
+        elif section and "\t" in line:
+            name, rest = line.split("\t", 1)
+            fields = rest.replace("%", " ").replace("deg", " ").split()
+            try:
+                nums = [float(f) for f in fields]
+            except ValueError:
+                continue
+            if section == "components" and len(nums) >= 5:
+                out["components"][name] = {"lambertian_percent": nums[1], "max_hemispherical_percent": nums[3],
+                                           "min_angle_deg": nums[4]}
+            elif section == "reciprocity" and len(nums) == 3:
+                out["reciprocity_percent"][name] = tuple(nums)
+    if "type" not in out:
+        raise RadianceToolError(f"checkBSDF gave no report for {path}:\n{text}\n{proc.stderr}")
+    return out

@@ -1,0 +1,116 @@
+"""pab-opto files: Radiance's pabopto2bsdf and bsdf2klems turn ours into a BSDF whose
+transmittances agree with ours; import of foreign files names file, line and what was
+expected when they are malformed."""
+import numpy as np
+import pytest
+import pyradiance.bsdf as rbsdf
+
+from gonio.export.pabopto import PabOptoFormatError, read_pabopto, write_pabopto
+from gonio.export.radiance_tools import check_bsdf, run_tool
+from gonio.fit.conservation import hemispherical
+from gonio.fit.synthetic import synthetic_run
+from gonio.models.examples import aerogel_like, two_stage_from
+from gonio.reduced import IncidenceBRTF, ReducedRun
+
+
+SMOOTH = two_stage_from("lambert+gauss", {"lambert.r_hh": [0.3], "gauss.amplitude": [1.0],
+                                           "gauss.width_deg": [10.0], "gauss.tilt_deg": [0.0]})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, model, rel", [
+    # Radiance's radial-basis representation loses energy where the BRTF rises steeply
+    # toward grazing (cosgauss with a3 < 1); a frame, side or DSF/BSDF mistake would be
+    # off by tens of percent
+    ("aerogel-like", aerogel_like(), 0.12),
+    ("lambert+gauss", SMOOTH, 0.04),
+])
+def test_pabopto2bsdf_and_bsdf2klems_reproduce_our_transmittances(tmp_path, name, model, rel):
+    run = synthetic_run(model.brtf, [0, 15, 30, 45, 60, 75], rng=5, azimuth_step_deg=5.0)
+    out = write_pabopto(run, tmp_path / "pab", sides=("transmission",))
+    assert not [w for w in out.warnings if "theta_in = 0" in w]
+    sir = tmp_path / "t.sir"
+    # -t: our measured front faces the outside (pabopto2bsdf assumes the room otherwise)
+    sir.write_bytes(run_tool("pabopto2bsdf", ["-t", "-n", "2", *out.paths], binary_output=True).stdout)
+    xml = tmp_path / "klems.xml"
+    xml.write_text(run_tool("bsdf2klems", ["-p", "-n", "128", str(sir)]).stdout)
+    report = check_bsdf(xml)
+    assert report["type"] == "Klems_Full"
+    sd = rbsdf.load_file(str(xml))
+    flags = rbsdf.SAMPLE_ALL & ~rbsdf.SAMPLE_R
+    print(f"{name}: theta_in  pabopto2bsdf+bsdf2klems  ours  ratio")
+    for theta in (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0):
+        radiance = rbsdf.direct_hemi(sd, 180.0 - theta, 0.0, flags)
+        tau = hemispherical(model, "transmission", theta)[0]
+        print(f"{theta:6.1f}  {radiance:.4f}  {tau:.4f}  {radiance / tau:.3f}")
+        assert radiance == pytest.approx(tau, rel=rel)
+
+
+def test_written_files_read_back_to_the_same_points(tmp_path):
+    rng = np.random.default_rng(0)
+    n = 300
+    t = np.concatenate([rng.uniform(0.5, 89.5, n), rng.uniform(90.5, 179.5, n)])
+    p = rng.uniform(0, 360, 2 * n)
+    inc = IncidenceBRTF(25.0, 40.0, t, p, rng.uniform(0.01, 2.0, 2 * n), np.full(2 * n, 0.01))
+    run = ReducedRun("sample A", [inc, IncidenceBRTF(0.0, 0.0, t, p, inc.brtf, inc.sigma)])
+    for fmt in ("BSDF", "DSF"):
+        out = write_pabopto(run, tmp_path / fmt, value_format=fmt)
+        assert len(out.paths) == 4
+        back = read_pabopto(out.paths)
+        assert back.sample_name == "sample A" and len(back.incidences) == 2
+        b = next(i for i in back.incidences if i.theta_in_deg == 25.0)
+        assert b.phi_in_deg == pytest.approx(40.0)
+        order = np.lexsort((b.phi_out_deg, b.theta_out_deg))
+        ref = np.lexsort((inc.phi_out_deg, inc.theta_out_deg))
+        assert np.allclose(b.theta_out_deg[order], inc.theta_out_deg[ref], atol=1e-9)
+        assert np.allclose(b.brtf[order], inc.brtf[ref], rtol=1e-8)
+        assert np.all(b.sigma > 0) and "assumed" in back.metadata["sigma_model"]
+
+
+def write(tmp_path, text, name="m.dat"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+GOOD_HEADER = '#sample_name "x"\n#format: theta phi BSDF\n#intheta 30\n#inphi 0\n'
+
+
+@pytest.mark.parametrize("text, line, match", [
+    ('#sample_name "x"\n#intheta 30\n#inphi 0\n120 0 0.1\n', None, "no '#format"),
+    ('#format theta phi DSF\n#intheta 30\n', 1, "needs a colon"),
+    ('#format: theta phi LUX\n#intheta 30\n', 1, "DSF|BSDF"),
+    (GOOD_HEADER + "120 0 0.1\n121 0\n", 6, "three numbers"),
+    (GOOD_HEADER + "120 0 abc\n", 5, "three numbers"),
+    (GOOD_HEADER + "120 0 0.1\n#upphi 90\n", 6, "after the data"),
+    (GOOD_HEADER + "190 0 0.1\n", 5, r"outside \[0, 180\]"),
+    ('#format: theta phi BSDF\n#colorimetry: CIE-XYZ\n#intheta 0\n120 0 1 2 3\n', 2, "CIE-XYZ"),
+    ('#format: theta phi BSDF\n120 0 0.1\n', None, "no incident angle"),
+    ('#format: theta phi BSDF\n#intheta thirty\n', 2, "#intheta <degrees>"),
+    (GOOD_HEADER, None, "no data lines"),
+    ('#sample_name x\n#format: theta phi BSDF\n#intheta 0\n120 0 1\n', 1, "double-quoted"),
+])
+def test_malformed_files_name_the_file_the_line_and_what_was_expected(tmp_path, text, line, match):
+    path = write(tmp_path, text)
+    with pytest.raises(PabOptoFormatError, match=match) as err:
+        read_pabopto(path)
+    assert err.value.path == path and err.value.line == line
+    assert str(path) in str(err.value)
+
+
+def test_dsf_upphi_and_incident_angle_headers_are_interpreted(tmp_path):
+    a = write(tmp_path, '#format: theta phi DSF\n#incident_angle 20 10\n#upphi 0\n120 30 0.25\n150 80 0.5\n',
+              "a.dat")
+    run = read_pabopto(a, sigma_relative=0.1, sigma_floor=1e-3)
+    inc = run.incidences[0]
+    assert inc.theta_in_deg == 20 and inc.phi_in_deg == pytest.approx(100.0)     # up at phi 0 -> 90
+    assert np.allclose(inc.phi_out_deg, [120.0, 170.0])
+    assert np.allclose(inc.brtf, [0.25 / np.cos(np.radians(60)), 0.5 / np.cos(np.radians(30))])
+    assert np.allclose(inc.sigma, np.sqrt((0.1 * inc.brtf) ** 2 + 1e-6))
+
+
+def test_transmission_and_reflection_files_of_one_incidence_merge(tmp_path):
+    t = write(tmp_path, GOOD_HEADER + "120 0 0.1\n130 10 0.2\n", "t.dat")
+    r = write(tmp_path, GOOD_HEADER + "20 0 0.05\n", "r.dat")
+    run = read_pabopto([t, r])
+    assert len(run.incidences) == 1 and run.incidences[0].brtf.size == 3

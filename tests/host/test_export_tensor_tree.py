@@ -1,0 +1,48 @@
+"""Tensor tree via Radiance's bsdf2ttree on our function file: checkBSDF reads it as an
+isotropic tensor tree and its transmittances are our tau_dh; the depth comes from the
+adaptive discretisation."""
+import numpy as np
+import pytest
+import pyradiance.bsdf as rbsdf
+
+from gonio.export.radiance_tools import check_bsdf
+from gonio.export.tensor_tree import depth_for, write_tensor_tree
+from gonio.fit.conservation import hemispherical
+from gonio.models.examples import aerogel_like, two_stage_from
+
+
+@pytest.fixture(scope="module")
+def ttree(tmp_path_factory):
+    path = tmp_path_factory.mktemp("ttree") / "aerogel_tt.xml"
+    model = aerogel_like()
+    return model, write_tensor_tree(model, path)
+
+
+def test_checkbsdf_reads_an_isotropic_tensor_tree(ttree):
+    model, result = ttree
+    report = check_bsdf(result.path)
+    assert report["type"] == "Isotropic_Tensor_Tree"
+    radiance = report["components"]["Ext->Int Trans"]["max_hemispherical_percent"] / 100
+    tau = hemispherical(model, "transmission", 0.0)[0]
+    print(f"tensor tree (depth {result.depth}): checkBSDF max transmission {radiance:.3f}, model tau_dh(0) {tau:.4f}")
+    assert radiance == pytest.approx(tau, rel=0.01)
+
+
+def test_tensor_tree_transmittances_follow_the_model(ttree):
+    model, result = ttree
+    sd = rbsdf.load_file(str(result.path))
+    flags = rbsdf.SAMPLE_ALL & ~rbsdf.SAMPLE_R
+    for theta in (0.0, 20.0, 40.0, 60.0, 75.0):
+        radiance = rbsdf.direct_hemi(sd, 180.0 - theta, 0.0, flags)
+        tau = hemispherical(model, "transmission", theta)[0]
+        print(f"theta_in {theta:4.1f}: tensor tree {radiance:.4f}, model {tau:.4f}")
+        assert radiance == pytest.approx(tau, rel=0.03)     # depth-7 tree, 90 % culled
+
+
+def test_depth_follows_the_adaptive_discretisation():
+    smooth = two_stage_from("cospow2", {"a0": [0.05], "a1": [0.05], "a2": [0.05]})
+    peaked = two_stage_from("lambert+gauss", {"lambert.r_hh": [0.2], "gauss.amplitude": [5.0],
+                                             "gauss.width_deg": [1.5], "gauss.tilt_deg": [0.0]})
+    d_smooth, _ = depth_for(smooth, 0.02)
+    d_peaked, why = depth_for(peaked, 0.02)
+    assert d_smooth < d_peaked and "directions" in why
