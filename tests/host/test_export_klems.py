@@ -5,11 +5,10 @@ import re
 
 import numpy as np
 import pytest
-import pyradiance.bsdf as rbsdf
 
 from gonio.export import klems_basis as kb
 from gonio.export.klems_xml import model_hemispherical_at_patches, write_klems_xml
-from gonio.export.radiance_tools import check_bsdf
+from gonio.export.radiance_tools import check_bsdf, direct_hemispherical
 from gonio.fit.conservation import hemispherical
 from gonio.models import unit_vectors_deg
 from gonio.models.examples import aerogel_like
@@ -48,14 +47,13 @@ def test_checkbsdf_reads_it_and_its_maximum_is_ours(klems):
 
 def test_radiance_library_hemispherical_values_agree_with_our_tau(klems):
     model, path, result = klems
-    sd = rbsdf.load_file(str(path))
-    flags = rbsdf.SAMPLE_ALL & ~rbsdf.SAMPLE_R
     ours = result.hemispherical["Transmission Front"]
+    # incidence from outside: Radiance's back side, theta_R = 180 - theta
+    values = direct_hemispherical(path, [(180.0 - t, 0.0) for t in RING_CENTRES])
     starts = np.concatenate([[0], np.cumsum(kb.RING_NPHI)[:-1]])
     rows = []
     for ring, theta in enumerate(RING_CENTRES):
-        # incidence from outside: Radiance's back side, theta_R = 180 - theta
-        radiance = rbsdf.direct_hemi(sd, 180.0 - theta, 0.0, flags)
+        radiance = values[ring]
         tau = hemispherical(model, "transmission", theta)[0]
         rows.append((theta, radiance, ours[starts[ring]], tau))
         assert radiance == pytest.approx(ours[starts[ring]], rel=1e-5)

@@ -3,10 +3,9 @@ transmittances agree with ours; import of foreign files names file, line and wha
 expected when they are malformed."""
 import numpy as np
 import pytest
-import pyradiance.bsdf as rbsdf
 
 from gonio.export.pabopto import PabOptoFormatError, read_pabopto, write_pabopto
-from gonio.export.radiance_tools import check_bsdf, run_tool
+from gonio.export.radiance_tools import check_bsdf, direct_hemispherical, run_tool
 from gonio.fit.conservation import hemispherical
 from gonio.fit.synthetic import synthetic_run
 from gonio.models.examples import aerogel_like, two_stage_from
@@ -36,11 +35,10 @@ def test_pabopto2bsdf_and_bsdf2klems_reproduce_our_transmittances(tmp_path, name
     xml.write_text(run_tool("bsdf2klems", ["-p", "-n", "128", str(sir)]).stdout)
     report = check_bsdf(xml)
     assert report["type"] == "Klems_Full"
-    sd = rbsdf.load_file(str(xml))
-    flags = rbsdf.SAMPLE_ALL & ~rbsdf.SAMPLE_R
+    thetas = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0)
+    values = direct_hemispherical(xml, [(180.0 - t, 0.0) for t in thetas])
     print(f"{name}: theta_in  pabopto2bsdf+bsdf2klems  ours  ratio")
-    for theta in (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0):
-        radiance = rbsdf.direct_hemi(sd, 180.0 - theta, 0.0, flags)
+    for theta, radiance in zip(thetas, values):
         tau = hemispherical(model, "transmission", theta)[0]
         print(f"{theta:6.1f}  {radiance:.4f}  {tau:.4f}  {radiance / tau:.3f}")
         assert radiance == pytest.approx(tau, rel=rel)

@@ -3,9 +3,8 @@ isotropic tensor tree and its transmittances are our tau_dh; the depth comes fro
 adaptive discretisation."""
 import numpy as np
 import pytest
-import pyradiance.bsdf as rbsdf
 
-from gonio.export.radiance_tools import check_bsdf
+from gonio.export.radiance_tools import check_bsdf, direct_hemispherical
 from gonio.export.tensor_tree import depth_for, write_tensor_tree
 from gonio.fit.conservation import hemispherical
 from gonio.models.examples import aerogel_like, two_stage_from
@@ -30,10 +29,9 @@ def test_checkbsdf_reads_an_isotropic_tensor_tree(ttree):
 
 def test_tensor_tree_transmittances_follow_the_model(ttree):
     model, result = ttree
-    sd = rbsdf.load_file(str(result.path))
-    flags = rbsdf.SAMPLE_ALL & ~rbsdf.SAMPLE_R
-    for theta in (0.0, 20.0, 40.0, 60.0, 75.0):
-        radiance = rbsdf.direct_hemi(sd, 180.0 - theta, 0.0, flags)
+    thetas = (0.0, 20.0, 40.0, 60.0, 75.0)
+    values = direct_hemispherical(result.path, [(180.0 - t, 0.0) for t in thetas])
+    for theta, radiance in zip(thetas, values):
         tau = hemispherical(model, "transmission", theta)[0]
         print(f"theta_in {theta:4.1f}: tensor tree {radiance:.4f}, model {tau:.4f}")
         assert radiance == pytest.approx(tau, rel=0.03)     # depth-7 tree, 90 % culled

@@ -108,3 +108,32 @@ def check_bsdf(path) -> dict:
     if "type" not in out:
         raise RadianceToolError(f"checkBSDF gave no report for {path}:\n{text}\n{proc.stderr}")
     return out
+
+
+_DIRECT_HEMI_SCRIPT = r"""
+import json, sys
+import pyradiance.bsdf as b
+req = json.loads(sys.stdin.read())
+sd = b.load_file(req["path"])
+flags = {"transmission": b.SAMPLE_ALL & ~b.SAMPLE_R, "reflection": b.SAMPLE_ALL & ~b.SAMPLE_T,
+         "all": b.SAMPLE_ALL}[req["component"]]
+print(json.dumps([b.direct_hemi(sd, float(t), float(p), flags) for t, p in req["directions"]]))
+"""
+
+
+def direct_hemispherical(path, theta_phi_deg, component: str = "transmission") -> list[float]:
+    """Directional-hemispherical values of a BSDF XML file by Radiance's own BSDF library
+    (SDdirectHemi through pyradiance's binding), for incident directions (theta, phi) in
+    Radiance's BSDF frame, degrees.  Runs in a separate process: the binding has crashed
+    when several files were loaded into one process."""
+    import json
+    import sys
+    if component not in ("transmission", "reflection", "all"):
+        raise ValueError(f"component must be transmission, reflection or all, got {component!r}")
+    req = json.dumps({"path": str(path), "component": component,
+                      "directions": [[float(t), float(p)] for t, p in theta_phi_deg]})
+    proc = subprocess.run([sys.executable, "-c", _DIRECT_HEMI_SCRIPT], input=req, capture_output=True, text=True,
+                          env=environment(), timeout=600)
+    if proc.returncode != 0:
+        raise RadianceToolError(f"Radiance's BSDF library could not evaluate {path}: {proc.stderr.strip()}")
+    return [float(v) for v in json.loads(proc.stdout)]
