@@ -8,3 +8,33 @@ from .residuals import residual_figure, save_residuals
 
 __all__ = ["mountain_figure", "save_mountain", "in_plane_figure", "save_in_plane", "parameters_figure",
            "save_parameters", "residual_figure", "save_residuals"]
+
+
+def save_all(directory, run, fit) -> list:
+    """Every plot of a fitted run into `directory`: per incidence the mountain view of the
+    model with the measured points, the in-plane cut and the residual map; the
+    parameters against theta_in.  `fit` is a RunFit.  Returns the paths written."""
+    import pathlib
+
+    directory = pathlib.Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for side in ("transmission", "reflection"):
+        fits = fit.fits_for(side)
+        if not fits:
+            continue
+        paths.append(save_parameters(directory / f"parameters_{side}.png", fit.fits, fit.model, side))
+        for f in fits:
+            inc = next((i for i in run.incidences if i.theta_in_deg == f.theta_in_deg
+                        and i.phi_in_deg == f.phi_in_deg), None)
+            if inc is None:
+                continue
+            tag = f"{side}_theta{f.theta_in_deg:05.1f}_phi{f.phi_in_deg:05.1f}"
+            paths.append(save_mountain(directory / f"mountain_{tag}.png", model=fit.model, inc=inc, side=side))
+            paths.append(save_in_plane(directory / f"inplane_{tag}.png", inc, fit=f, model=fit.model, side=side))
+            if f.residuals.size == f.point_index.size and f.point_index.size:
+                paths.append(save_residuals(directory / f"residuals_{tag}.png", inc, f))
+    return paths
+
+
+__all__.append("save_all")
