@@ -141,3 +141,19 @@ def test_parameter_curve_degrees_and_their_notes():
     assert few.degree == 1 and "lowered" in few.note
     with pytest.raises(ValueError, match="degree"):
         fit_parameter_curve("p", t, t, [1.0] * 5, degree=2)
+
+
+def test_a_reflection_model_is_fitted_and_enters_the_energy_balance():
+    truth = two_stage("lambert+gauss", {"lambert.r_hh": [0.3], "gauss.amplitude": [1.0], "gauss.width_deg": [8.0],
+                                        "gauss.tilt_deg": [0.0]},
+                      reflection=SideModel(make_model("lambert", "reflection"), [ParameterCurve("r_hh", [0.1, 0.05])]))
+    run = synthetic_run(truth.brtf, [0, 20, 40, 60], rng=12, azimuth_step_deg=15.0)
+    rf = fit_run(run, "lambert+gauss", reflection_model="lambert", degree=1)
+    refl = rf.fits_for("reflection")
+    assert len(refl) == 4 and all(f.converged for f in refl)
+    for f in refl:
+        assert f.params[0] == pytest.approx(0.1 + 0.05 * f.theta_in_deg / 90, abs=5 * f.sigma[0])
+    row = next(r for r in rf.checks["energy"].rows if r["theta_in_deg"] == 45.0)
+    assert row["rho_dh"] == pytest.approx(0.1 + 0.05 * 0.5, rel=0.02)
+    assert row["total"] == pytest.approx(row["tau_dh"] + row["rho_dh"])
+    assert any("rho_model" in r for r in rf.summary)

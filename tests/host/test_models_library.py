@@ -37,7 +37,7 @@ def test_trans_lobe_integrates_to_about_its_specular_fraction_at_normal_incidenc
 
 def test_lambert_tau_is_its_hemispherical_fraction():
     tau, _ = model_hemispherical(make_model("lambert"), [0.37], unit_vectors_deg(50.0, 10.0))
-    assert tau == pytest.approx(0.37, rel=1e-6)    # the documented quadrature tolerance
+    assert tau == pytest.approx(0.37, rel=1e-12)   # no lobe: nodes about the normal, exact
 
 
 @pytest.mark.parametrize("k", [0, 1, 2, 7])

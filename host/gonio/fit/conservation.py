@@ -26,7 +26,7 @@ import dataclasses
 import numpy as np
 
 from ..models.directions import unit_vectors_deg
-from ..models.quadrature import integrate_projected
+from ..models.quadrature import integrate_projected, model_hemispherical
 from ..models.two_stage import TwoStageModel
 
 
@@ -56,20 +56,19 @@ class CheckReport:
                 "worst": self.worst, "rows": self.rows}
 
 
-def _axis(model: TwoStageModel, side: str, x_in: np.ndarray) -> np.ndarray:
-    part = model.part(side)
-    theta_in = float(np.degrees(np.arccos(np.clip(x_in[2], -1, 1))))
-    return part.model.lobe_axis(part.params_at(theta_in, model.theta_in_range_deg), x_in)
-
-
 def hemispherical(model: TwoStageModel, side: str, theta_in_deg: float, phi_in_deg: float = 0.0,
                   **kw) -> tuple[float, float]:
     """tau_dh (side 'transmission') or rho_dh of the model for front incidence; 0 for a
     side the model does not have.  Returns (value, quadrature error estimate)."""
-    if model.part(side) is None:
+    part = model.part(side)
+    if part is None:
         return 0.0, 0.0
-    x_in = unit_vectors_deg(theta_in_deg, phi_in_deg)
-    return integrate_projected(lambda d: model.brtf(x_in, d), side, axis=_axis(model, side, x_in), **kw)
+    if not (0.0 <= theta_in_deg < 90.0):
+        raise ValueError(f"hemispherical values are for front incidence, theta_in in [0, 90), got {theta_in_deg}")
+    # for front incidence the two-stage model on this side is its per-incidence model
+    # with the parameters at theta_in (held in range, clipped to bounds)
+    params = part.params_at(theta_in_deg, model.theta_in_range_deg)
+    return model_hemispherical(part.model, params, unit_vectors_deg(theta_in_deg, phi_in_deg), **kw)
 
 
 def check_energy(model: TwoStageModel, theta_in_deg=None, limit: float = 1.0) -> CheckReport:

@@ -123,9 +123,14 @@ class Model(abc.ABC):
         return self.brtf(params, unit_vectors_deg(theta_in_deg, phi_in_deg),
                          unit_vectors_deg(theta_out_deg, phi_out_deg))
 
+    has_lobe: bool = True                # concentrated about a direction other than the normal
+
     def lobe_axis(self, params, x_in) -> np.ndarray:
         """Direction (3,) about which the model is most concentrated, for quadrature:
-        the forward (or mirror) direction unless a model knows better."""
+        the forward (or mirror) direction for a model with a lobe, else the normal of
+        its hemisphere (then the quadrature is exact for smooth functions of the angle)."""
+        if not self.has_lobe:
+            return np.array([0.0, 0.0, -1.0 if self.side == "transmission" else 1.0])
         return forward_direction(x_in, self.side)
 
     # --- fitting support --------------------------------------------------------------

@@ -28,6 +28,10 @@ class CosinePowerSum(Model):
                              for k in range(order + 1))
 
     @property
+    def has_lobe(self):
+        return self.variable == "scatter"
+
+    @property
     def spec(self):
         return f"cospow{self.order}{suffix(self.variable)}"
 
@@ -66,6 +70,10 @@ class CosinePowerPair(Model):
     def __init__(self, variable: str = "normal", side: str = "transmission"):
         super().__init__(side)
         self.variable = check_variable(variable)
+
+    @property
+    def has_lobe(self):
+        return self.variable == "scatter"
 
     @property
     def spec(self):

@@ -16,6 +16,7 @@ class Lambert(Model):
     """Lambertian diffuser: BRTF = r_hh / pi."""
 
     kind = "lambert"
+    has_lobe = False
 
     @property
     def parameters(self):

@@ -33,6 +33,10 @@ class PolynomialSum(Model):
                              for k in self.powers)
 
     @property
+    def has_lobe(self):
+        return self.variable == "scatter"
+
+    @property
     def spec(self):
         return f"{'polyflat' if self.flat else 'poly'}{self.order}{suffix(self.variable)}"
 

@@ -98,5 +98,13 @@ def model_hemispherical(model, params, x_in, **kwargs) -> tuple[float, float]:
     x_in (3,): tau_dh for a transmission model, rho_dh for a reflection model, and its
     quadrature error estimate.  Nodes are centred on the model's lobe axis."""
     x_in = normalise(np.asarray(x_in, dtype=float))
+    parts = getattr(model, "parts", None)
+    if parts is not None:          # a sum: each term about its own axis (the integral is linear)
+        params = np.asarray(params, dtype=float)
+        total, err = 0.0, 0.0
+        for part, sl in zip(parts, model._slices):
+            v, e = model_hemispherical(part, params[sl], x_in, **kwargs)
+            total, err = total + v, err + e
+        return total, err
     axis = model.lobe_axis(params, x_in)
     return integrate_projected(lambda d: model.brtf(params, x_in, d), model.side, axis=axis, **kwargs)

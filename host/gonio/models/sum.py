@@ -57,12 +57,16 @@ class SumModel(Model):
     def evaluate(self, p, frame):
         return sum(part.evaluate(p[s], frame) for part, s in zip(self.parts, self._slices))
 
+    @property
+    def has_lobe(self):
+        return any(p.has_lobe for p in self.parts)
+
     def lobe_axis(self, params, x_in):
-        # the axis of the narrowest-looking term: the last term that defines its own
+        # the axis of the last term with a lobe (the normal if none has one)
         params = np.asarray(params, dtype=float)
         axis = super().lobe_axis(params, x_in)
         for part, s in zip(self.parts, self._slices):
-            if type(part).lobe_axis is not Model.lobe_axis:
+            if part.has_lobe:
                 axis = part.lobe_axis(params[s], x_in)
         return axis
 
