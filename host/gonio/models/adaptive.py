@@ -337,3 +337,23 @@ def uniform(func, side: str, level: int, peak_directions=None) -> Discretisation
     """The octahedron subdivided uniformly to `level` (for comparison with adapt())."""
     return adapt(func, side, tolerance=0.0, absolute=1e-300, max_level=level, min_level=level, grading=False,
                  peak_directions=peak_directions)
+
+
+def error_curve(func, side: str, tolerances=(0.1, 0.05, 0.02, 0.01, 0.005), peak_directions=None,
+                uniform_levels=(2, 3, 4, 5, 6, 7), **kw) -> dict:
+    """Number of directions against achieved error, adaptive and uniform subdivision:
+    {'adaptive': [{tolerance, n_directions, max_rel, rms_rel, tensor_tree_depth}],
+     'uniform': [{level, n_directions, max_rel, rms_rel}]}."""
+    extra = peak_directions
+    out = {"adaptive": [], "uniform": []}
+    for tol in tolerances:
+        d = adapt(func, side, tol, peak_directions=peak_directions, **kw)
+        e = achieved_error(d, func, extra_test=extra)
+        out["adaptive"].append({"tolerance": tol, "n_directions": d.n_directions, "max_rel": e["max_rel"],
+                                "rms_rel": e["rms_rel"], "tensor_tree_depth": tensor_tree_depth(d)})
+    for level in uniform_levels:
+        d = uniform(func, side, level, peak_directions=peak_directions)
+        e = achieved_error(d, func, extra_test=extra)
+        out["uniform"].append({"level": level, "n_directions": d.n_directions, "max_rel": e["max_rel"],
+                               "rms_rel": e["rms_rel"]})
+    return out
