@@ -141,7 +141,7 @@ def fit_run(run: ReducedRun, model: str = "cosgauss", *, reflection_model: str |
             try:
                 f = fit_incidence(inc, make_model(spec, side), loss=loss, f_scale=f_scale,
                                   outlier_threshold=outlier_threshold)
-            except ValueError as exc:
+            except (ValueError, FloatingPointError) as exc:
                 failures.append(FitFailure(float(inc.theta_in_deg), float(inc.phi_in_deg), side, str(exc)))
                 continue
             if not f.converged:

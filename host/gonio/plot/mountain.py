@@ -18,7 +18,7 @@ from matplotlib.tri import Triangulation
 
 from ..models.directions import unit_vectors_deg
 from ..models.two_stage import TwoStageModel
-from .projection import contour_levels, project, radius_deg, unproject
+from .projection import contour_levels, project, radius_deg
 from .style import new_figure, save_png
 
 CMAP = "jet"          # blue-green-yellow-red, as the dissertation's plots
@@ -114,4 +114,4 @@ def save_mountain(path, **kwargs) -> pathlib.Path:
     return save_png(mountain_figure(**kwargs), path)
 
 
-__all__ = ["mountain_figure", "save_mountain", "model_grid", "unproject"]
+__all__ = ["mountain_figure", "save_mountain", "model_grid"]
