@@ -142,3 +142,13 @@ def test_bad_data_is_refused_with_a_reason():
         fit_incidence(good, "cosgauss", fixed={"b7": 1.0})
     with pytest.raises(ValueError, match="loss"):
         fit_incidence(good, "cosgauss", loss="l2")
+
+
+def test_the_fit_does_not_depend_on_the_incident_azimuth():
+    m = make_model("cosgauss")
+    for phi_in in (37.0, 215.0):
+        inc = synthetic_incidence(lambda xi, xo: m.brtf(TRUTH_30, xi, xo), 30.0, phi_in, rng=13,
+                                  azimuth_step_deg=10.0)
+        f = fit_incidence(inc, m)
+        assert f.converged and f.phi_in_deg == phi_in
+        assert np.all(np.abs(f.params - TRUTH_30) < 5 * np.array(f.sigma, dtype=float))
