@@ -13,7 +13,7 @@ from gonio.fit.conservation import hemispherical
 from gonio.models import unit_vectors_deg
 from gonio.models.examples import aerogel_like
 
-from test_export_radiance_cal import render_through_window
+from .test_export_radiance_cal import render_through_window
 
 RING_CENTRES = kb.RING_THETA_DEG
 
