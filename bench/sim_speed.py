@@ -1,0 +1,195 @@
+"""Simulator speed: wall seconds per minute of rig time while the rig sweeps at 2000
+samples/s, firmware, bus and physical model included.
+
+The rig is driven exactly as the host drives it, through python-can and canopen: NMT
+start, homing of the detector axes, then elevation sweeps (object 0x2140) of
+-85..+85 deg at 30 deg/s, alternating in direction, stepping the azimuth between them,
+until the requested rig time has passed.  The sample stream (TPDO 1 and 2) is decoded
+as the demo session does, so the bus work is the real one.
+
+    python bench/sim_speed.py [--sample aerogel] [--rig-seconds 60] [--seed 0]
+
+Prints the figures and writes them to bench/results/sim_speed.json.  The time spent in
+the plant's convert() is measured by wrapping it (about 0.2 us of overhead per call).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import struct
+import sys
+import threading
+import time
+from pathlib import Path
+
+import can
+import canopen
+
+REPO = Path(__file__).resolve().parents[1]
+EDS = REPO / "protocol" / "gonio.eds"
+RESULTS = REPO / "bench" / "results" / "sim_speed.json"
+NODE = 0x10
+
+
+def axis_obj(n: int, local: int) -> int:
+    return local + 0x800 * (n - 1)
+
+
+class Stream(can.Listener):
+    """Counts and decodes the stream frames; notes the end of each sweep."""
+
+    def __init__(self):
+        self.a = 0
+        self.b = 0
+        self.det_sum = 0
+        self.done = threading.Event()
+
+    def on_message_received(self, msg: can.Message) -> None:
+        cid = msg.arbitration_id
+        if cid == 0x180 + NODE:
+            self.a += 1
+            self.det_sum += int.from_bytes(msg.data[5:8], "little", signed=True)
+        elif cid == 0x280 + NODE:
+            self.b += 1
+            struct.unpack_from("<B", msg.data, 0)
+        elif cid == 0x480 + NODE and msg.data[0] in (5, 6):
+            self.done.set()
+
+
+def wait_bits(node, n: int, mask: int, timeout_s: float = 120.0) -> int:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        sw = node.sdo[axis_obj(n, 0x6041)].raw
+        if sw & mask == mask:
+            return sw
+    raise TimeoutError(f"axis {n}: statusword bits 0x{mask:04X} not set within {timeout_s} s")
+
+
+def enable(node, n: int) -> None:
+    for cw in (0x06, 0x07, 0x0F):
+        node.sdo[axis_obj(n, 0x6040)].raw = cw
+
+
+def home(node, n: int) -> None:
+    node.sdo[axis_obj(n, 0x6060)].raw = 6
+    node.sdo[axis_obj(n, 0x6040)].raw = 0x0F
+    node.sdo[axis_obj(n, 0x6040)].raw = 0x1F
+    sw = wait_bits(node, n, 0x0400)
+    node.sdo[axis_obj(n, 0x6040)].raw = 0x0F
+    if not sw & 0x1000:
+        raise RuntimeError(f"axis {n} did not home (statusword 0x{sw:04X})")
+    node.sdo[axis_obj(n, 0x6060)].raw = 1
+
+
+def move(node, n: int, target: int) -> None:
+    node.sdo[axis_obj(n, 0x607A)].raw = target
+    node.sdo[axis_obj(n, 0x6040)].raw = 0x1F
+    wait_bits(node, n, 0x1000)
+    node.sdo[axis_obj(n, 0x6040)].raw = 0x0F
+    wait_bits(node, n, 0x0400)
+
+
+class TimedConvert:
+    """Wraps a plant's convert() and accumulates the wall time spent in it."""
+
+    def __init__(self, plant):
+        self.inner = plant.convert
+        self.calls = 0
+        self.seconds = 0.0
+        plant.convert = self
+
+    def __call__(self, *args):
+        t0 = time.perf_counter()
+        r = self.inner(*args)
+        self.seconds += time.perf_counter() - t0
+        self.calls += 1
+        return r
+
+
+def run(sample: str | None, rig_seconds: float, seed: int) -> dict:
+    opts = {} if sample in (None, "test") else {"sample": sample, "seed": seed}
+    bus = can.Bus(interface="gonio_sim", channel="bench-speed", **opts)
+    rig = bus.rig
+    timer = TimedConvert(rig.plant)
+    net = canopen.Network(bus)
+    stream = Stream()
+    net.listeners.append(stream)
+    net.connect()
+    try:
+        node = canopen.RemoteNode(NODE, str(EDS))
+        net.add_node(node)
+        node.sdo[0x2130][1].raw = 1  # shutter open
+        node.nmt.state = "OPERATIONAL"
+        for n in (3, 4):
+            enable(node, n)
+            home(node, n)
+        scale = {n: node.sdo[0x2010 + n - 1][1].raw / node.sdo[0x2010 + n - 1][2].raw for n in (3, 4)}
+        node.sdo[0x2100][1].raw = 2000
+        move(node, 3, round(150 * scale[3]))
+        sw = node.sdo[0x2140]
+        sw[1].raw = 4
+        sw[4].raw = round(30.0 * scale[4])
+        az, direction, sweeps = 150.0, 1, 0
+        rig0, wall0 = rig.now_us, time.perf_counter()
+        calls0, conv0 = timer.calls, timer.seconds
+        while (rig.now_us - rig0) < rig_seconds * 1e6:
+            e1, e2 = (-85.0, 85.0) if direction > 0 else (85.0, -85.0)
+            sw[2].raw, sw[3].raw = round(e1 * scale[4]), round(e2 * scale[4])
+            stream.done.clear()
+            sw[5].raw = 1
+            if not stream.done.wait(120):
+                raise TimeoutError("a sweep did not finish")
+            sweeps += 1
+            direction = -direction
+            az += 2.0
+            move(node, 3, round(az * scale[3]))
+        wall = time.perf_counter() - wall0
+        rig_s = (rig.now_us - rig0) / 1e6
+        calls = timer.calls - calls0
+        conv_s = timer.seconds - conv0
+        return {
+            "sample": sample or "test-signal plant",
+            "seed": seed,
+            "rig_seconds": round(rig_s, 3),
+            "wall_seconds": round(wall, 3),
+            "wall_seconds_per_rig_minute": round(wall / rig_s * 60.0, 3),
+            "sweeps": sweeps,
+            "conversions": calls,
+            "stream_frames": stream.a + stream.b,
+            "convert_us_per_call": round(conv_s / max(calls, 1) * 1e6, 2),
+            "convert_seconds_per_rig_minute": round(conv_s / rig_s * 60.0, 3),
+        }
+    finally:
+        net.disconnect()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sample", action="append",
+                    help="sample(s) to run (default: empty, aerogel, honeycomb, lamella; 'test' = test-signal plant)")
+    ap.add_argument("--rig-seconds", type=float, default=60.0)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-write", action="store_true", help="print only")
+    args = ap.parse_args(argv)
+    samples = args.sample or ["empty", "aerogel", "honeycomb", "lamella"]
+    runs = []
+    for s in samples:
+        r = run(s, args.rig_seconds, args.seed)
+        runs.append(r)
+        print(f"{r['sample']:>18}: {r['wall_seconds_per_rig_minute']:6.2f} s wall per rig minute "
+              f"({r['rig_seconds']:.1f} s rig in {r['wall_seconds']:.2f} s wall, {r['sweeps']} sweeps, "
+              f"{r['conversions']} conversions); convert() {r['convert_us_per_call']:.1f} us per call "
+              f"= {r['convert_seconds_per_rig_minute']:.2f} s per rig minute")
+    if not args.no_write:
+        RESULTS.parent.mkdir(parents=True, exist_ok=True)
+        out = {"benchmark": "sim_speed", "machine": {"python": platform.python_version(),
+                                                     "processor": platform.processor() or platform.machine()},
+               "target": "<= 10 s wall per rig minute at 2000 samples/s", "runs": runs}
+        RESULTS.write_text(json.dumps(out, indent=2) + "\n")
+        print(f"written {RESULTS.relative_to(REPO)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

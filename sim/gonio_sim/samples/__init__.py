@@ -1,0 +1,69 @@
+"""Samples with ground truth, and the physical rig built around one.
+
+    get_sample("aerogel")                 a built-in (see BUILTIN)
+    get_sample("lambert", tau=0.8)        with its parameters (Python API)
+    get_sample("mypkg.mod:MySample")      a plug-in (samples/plugin.py)
+    get_sample("pabopto:a.dat,b.dat")     a tabulated sample (samples/pabopto.py)
+    make_plant("aerogel", seed=3)         the physical plant the rig runs against
+
+registry.make_rig() calls make_plant(sample, **options) with the bus's options.
+"""
+from __future__ import annotations
+
+from .aerogel import Aerogel
+from .base import Band, Delta, Ring, Sample
+from .honeycomb import Honeycomb
+from .lamella import Lamella
+from .pabopto import PabOptoError, Tabulated, load_pabopto
+from .plugin import PluginError, PluginSample, load_plugin
+from .polymer import Polymer
+from .simple import Clear, Empty, Lambert
+
+BUILTIN = {
+    "empty": Empty,
+    "lambert": Lambert,
+    "aerogel": Aerogel,
+    "polymer": Polymer,
+    "clear": Clear,
+    "honeycomb": Honeycomb,
+    "lamella": Lamella,
+}
+
+__all__ = ["BUILTIN", "Band", "Delta", "Ring", "Sample", "get_sample", "make_plant", "PabOptoError", "PluginError",
+           "Aerogel", "Clear", "Empty", "Honeycomb", "Lamella", "Lambert", "Polymer", "PluginSample", "Tabulated"]
+
+
+def get_sample(spec=None, **params) -> Sample:
+    """A sample from a name, a 'module:attr' plug-in, 'pabopto:FILES', or an object with
+    a brtf method; None is the empty holder."""
+    if spec is None:
+        spec = "empty"
+    if isinstance(spec, Sample):
+        if params:
+            raise ValueError(f"sample parameters {sorted(params)} given with a ready Sample object")
+        return spec
+    if not isinstance(spec, str):
+        return PluginSample(spec, repr(spec))
+    name = spec.strip()
+    if name in BUILTIN:
+        try:
+            return BUILTIN[name](**params)
+        except TypeError as e:
+            raise ValueError(f"sample {name!r}: {e}") from e
+    if params:
+        raise ValueError(f"sample parameters {sorted(params)} apply to built-in samples only")
+    if name.lower().startswith("pabopto:"):
+        return load_pabopto(name)
+    if ":" in name:
+        return load_plugin(name)
+    raise ValueError(f"unknown sample {spec!r}: expected one of {sorted(BUILTIN)}, 'module:attr' (a plug-in) "
+                     f"or 'pabopto:FILE[,FILE...]' (a tabulated sample)")
+
+
+def make_plant(sample=None, seed=0, **options):
+    """The physical plant for `sample` (default: the empty holder) with the rig options
+    of options.OPTIONS; options may be strings (from a URI query)."""
+    from ..options import parse
+    from ..physical_plant import PhysicalPlant
+    opts = parse({"seed": seed, **options})
+    return PhysicalPlant(get_sample(sample), **opts)
