@@ -103,8 +103,8 @@ class Beam:
 
     @property
     def reach_rad(self) -> float:
-        """Beyond this angle from its centre the straight-through kernel is < 1e-12 of its peak."""
-        return self.source_radius_rad + self.aperture_rad + 8.0 * self.sigma_g_rad
+        """Beyond this angle from its centre the straight-through kernel is < 1e-9 of its peak."""
+        return self.source_radius_rad + self.aperture_rad + 6.5 * self.sigma_g_rad
 
     def with_state(self, **changes) -> "Beam":
         return dataclasses.replace(self, **changes)

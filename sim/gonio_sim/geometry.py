@@ -143,14 +143,24 @@ class RigGeometry:
         """Sample-frame quantities for motor positions (J, 4):
         x_in (J, 3) toward the source, d (J, 3) toward the detector,
         beam_basis (J, 2, 3) the beam's cross-section axes, aperture_basis (J, 2, 3)."""
-        a = self.angles_rad(np.atleast_2d(steps))
-        m = rot_z(a[:, 1]) @ rot_x(a[:, 0]) @ M0 @ self.tilt     # sample -> lab
-        mt = np.swapaxes(m, -1, -2)                             # lab -> sample
+        steps = np.atleast_2d(steps)
+        a = self.angles_rad(steps)
         d_lab = detector_direction_lab(a[:, 2], a[:, 3])
         tan_lab = detector_tangents_lab(a[:, 2], a[:, 3])
+        if np.all(steps[:, :2] == steps[0, :2]):        # the sample stands still: one matrix
+            m = rot_z(a[0, 1]) @ rot_x(a[0, 0]) @ M0 @ self.tilt
+            j = len(steps)
+            return {
+                "x_in": np.broadcast_to(m.T @ SOURCE_DIRECTION_LAB, (j, 3)),
+                "d": d_lab @ m,
+                "beam_basis": np.broadcast_to(BEAM_BASIS_LAB @ m, (j, 2, 3)),
+                "aperture_basis": tan_lab @ m,
+            }
+        m = rot_z(a[:, 1]) @ rot_x(a[:, 0]) @ M0 @ self.tilt     # sample -> lab
+        mt = np.swapaxes(m, -1, -2)                             # lab -> sample
         return {
             "x_in": mt @ SOURCE_DIRECTION_LAB,
-            "d": np.einsum("jab,jb->ja", mt, d_lab),
-            "beam_basis": np.einsum("jab,kb->jka", mt, BEAM_BASIS_LAB),
-            "aperture_basis": np.einsum("jab,jkb->jka", mt, tan_lab),
+            "d": (mt @ d_lab[..., None])[..., 0],
+            "beam_basis": np.swapaxes(mt @ BEAM_BASIS_LAB.T, -1, -2),
+            "aperture_basis": np.swapaxes(mt @ np.swapaxes(tan_lab, -1, -2), -1, -2),
         }

@@ -25,6 +25,7 @@ functions near a box corner).
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .beam import Beam
 from .geometry import (BEAM_BASIS_LAB, SOURCE_DIRECTION_LAB, detector_angles, detector_tangents_lab,
@@ -96,16 +97,16 @@ def singular_signal(sample, x_in, d, beam: Beam, beam_basis) -> np.ndarray:
 
 
 def ring_signal(ring, d, beam: Beam, s=np.zeros(3)) -> np.ndarray:
-    """A ring as a line of deltas; only its points within the kernel's reach count."""
-    reach = beam.reach_rad
-    centre = normalize(np.sum(d, axis=0))
-    spread = float(np.max(_angle(d, centre)))
-    near = _angle(ring.directions, centre) < spread + reach
-    if not np.any(near):
+    """A ring as a line of deltas; only (detector, ring point) pairs within the kernel's
+    reach are evaluated (a k-d tree on the unit vectors finds them)."""
+    c = _parallax(ring.directions, s, beam)
+    chord = 2.0 * np.sin(0.5 * beam.reach_rad)
+    pairs = cKDTree(d).sparse_distance_matrix(cKDTree(c), chord, output_type="ndarray")
+    if len(pairs) == 0:
         return np.zeros(len(d))
-    c = _parallax(ring.directions[near], s, beam)
-    k = beam.kernel(_angle(d[:, None, :], c[None, :, :]))
-    return k @ ring.weights[near]
+    i, j = pairs["i"], pairs["j"]
+    k = beam.kernel(2.0 * np.arcsin(0.5 * pairs["v"])) * ring.weights[j]
+    return np.bincount(i, weights=k, minlength=len(d))
 
 
 def band_signal(band, d, beam: Beam) -> np.ndarray:

@@ -7,8 +7,8 @@ function of one motor position along a line of the other three.  This module tab
 it per line on grids aligned to absolute motor positions, in chunks filled by one
 vectorised evaluation when first needed, and interpolates with Catmull-Rom cubics:
 
-  smooth parts     every 64 increments (0.08 deg on the 800/deg axes), 64 per chunk;
-  singular parts   every 8 increments (0.01 deg), 256 per chunk; a chunk with no delta,
+  smooth parts     every 128 increments (0.16 deg on the 800/deg axes), 64 per chunk;
+  singular parts   every 8 increments (0.01 deg), 1024 per chunk; a chunk with no delta,
                    ring or band within reach is stored as empty.
 
 The smooth part varies on scales of degrees (its narrowest feature, the polymer's lobe,
@@ -30,8 +30,8 @@ from . import instrument
 from .beam import Beam
 from .geometry import RigGeometry
 
-SMOOTH_STEP, SMOOTH_CHUNK = 64, 64
-SINGULAR_STEP, SINGULAR_CHUNK = 8, 256
+SMOOTH_STEP, SMOOTH_CHUNK = 128, 64
+SINGULAR_STEP, SINGULAR_CHUNK = 8, 1024
 MAX_LINES = 48
 DEFAULT_AXIS = 3          # the elevation, along which sweeps run
 
@@ -47,9 +47,12 @@ def evaluate(sample, geometry: RigGeometry, beam: Beam, steps, parts: str = "all
     if parts in ("all", "singular"):
         # group the points by incidence: along detector lines there is one
         keys = steps[:, :2]
-        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
-        for g in range(len(uniq)):
-            sel = np.flatnonzero(inv.ravel() == g)
+        if np.all(keys == keys[0]):
+            groups = [np.arange(len(steps))]
+        else:
+            _, inv = np.unique(keys, axis=0, return_inverse=True)
+            groups = [np.flatnonzero(inv.ravel() == g) for g in range(inv.max() + 1)]
+        for sel in groups:
             j = sel[0]
             out[sel] += instrument.singular_signal(sample, x_in[j], d[sel], beam, eb[j])
     return out

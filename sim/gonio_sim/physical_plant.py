@@ -84,6 +84,7 @@ class PhysicalPlant(Plant):
         self._shutter_t = -(10**12)
         self._epoch = 0
         self._epoch_end = self.lamp.end_of_epoch_us(0)
+        self._level = 1.0
         self._ref_share = reference_share(self.beam_nominal)
         self.conversions = 0
 
@@ -101,6 +102,7 @@ class PhysicalPlant(Plant):
         self._epoch = self.lamp.epoch(t_us)
         self._epoch_end = self.lamp.end_of_epoch_us(self._epoch)
         st = self.lamp.state(self._epoch)
+        self._level = 1.0 + st.level
         beam = self.beam_nominal.with_state(width_scale=st.width_scale, source_offset_rad=st.source_offset_rad,
                                             footprint_offset_m=st.footprint_offset_m)
         self.optics.set_beam(beam)
@@ -135,7 +137,7 @@ class PhysicalPlant(Plant):
             z = self._normals()
             zi = 0
         self._zi = zi + 7
-        power = self.lamp.slow_factor(t_us) * (1.0 + self.lamp.flicker * z[zi])
+        power = (1.0 + self.lamp.drift(t_us)) * self._level * (1.0 + self.lamp.flicker * z[zi])
         beam_on = transmission * power
         optical = self.optics.current(steps) * beam_on if beam_on > 0.0 else 0.0
         i_det = optical + self.dark_a + self.pickup_a * math.sin(steps[3] * self._el_rad_per_step)
