@@ -10,8 +10,8 @@ incidence (and side):
 Other '#' lines are ignored.  Interpolation (REFERENCE.md 2): linear inside triangles of
 a Delaunay triangulation on the sphere, built per side in the stereographic projection
 from the opposite pole (circles stay circles, so the planar Delaunay triangulation is the
-spherical one).  Every point off the equator is mirrored to the other side first, so the
-triangulation covers the whole side and the grazing band keeps the last measured values.
+spherical one).  The points within 30 deg of the equator are mirrored to the other side
+first, so the triangulation covers the whole side and the grazing band keeps the last measured values.
 Between incidences the BRTF is interpolated linearly in theta_in, the material taken as
 isotropic (x_out turned about the normal by the difference in phi_in); outside the
 measured incidences the nearest one is used.  tau_dh and rho_dh are the interpolant's
@@ -154,7 +154,7 @@ class _Side:
         self.empty = len(dirs) < 3
         if self.empty:
             return
-        off = np.abs(dirs[:, 2]) > 1e-9
+        off = (np.abs(dirs[:, 2]) > 1e-9) & (np.abs(dirs[:, 2]) < 0.5)   # mirror the band near the equator
         mir = dirs[off] * np.array([1.0, 1.0, -1.0])
         allp = np.vstack([dirs, mir])
         self.values = np.concatenate([values, values[off]])
