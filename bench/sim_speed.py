@@ -2,9 +2,11 @@
 samples/s, firmware, bus and physical model included.
 
 The rig is driven exactly as the host drives it, through python-can and canopen: NMT
-start, homing of the detector axes, then elevation sweeps (object 0x2140) of
--85..+85 deg at 30 deg/s, alternating in direction, stepping the azimuth between them,
-until the requested rig time has passed.  The sample stream (TPDO 1 and 2) is decoded
+start, homing of all four axes, the sample swivelled to theta_in = 30 deg, then
+elevation sweeps (object 0x2140) of -85..+85 deg at 30 deg/s, alternating in direction,
+stepping the azimuth by 2 deg from 170 deg between them (so the sweeps cross the
+straight-through beam, the forward lobes and the honeycomb's ring), until the requested
+rig time has passed.  Only the sweeps are timed.  The sample stream (TPDO 1 and 2) is decoded
 as the demo session does, so the bus work is the real one.
 
     python bench/sim_speed.py [--sample aerogel] [--rig-seconds 60] [--seed 0]
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import struct
 import sys
@@ -107,7 +110,7 @@ class TimedConvert:
         return r
 
 
-def run(sample: str | None, rig_seconds: float, seed: int) -> dict:
+def run(sample: str | None, rig_seconds: float, seed: int, theta_in: float = 30.0) -> dict:
     opts = {} if sample in (None, "test") else {"sample": sample, "seed": seed}
     bus = can.Bus(interface="gonio_sim", channel="bench-speed", **opts)
     rig = bus.rig
@@ -121,16 +124,17 @@ def run(sample: str | None, rig_seconds: float, seed: int) -> dict:
         net.add_node(node)
         node.sdo[0x2130][1].raw = 1  # shutter open
         node.nmt.state = "OPERATIONAL"
-        for n in (3, 4):
+        for n in (1, 2, 3, 4):
             enable(node, n)
             home(node, n)
-        scale = {n: node.sdo[0x2010 + n - 1][1].raw / node.sdo[0x2010 + n - 1][2].raw for n in (3, 4)}
+        scale = {n: node.sdo[0x2010 + n - 1][1].raw / node.sdo[0x2010 + n - 1][2].raw for n in (1, 2, 3, 4)}
         node.sdo[0x2100][1].raw = 2000
-        move(node, 3, round(150 * scale[3]))
+        move(node, 2, round(theta_in * scale[2]))
+        move(node, 3, round(170 * scale[3]))
         sw = node.sdo[0x2140]
         sw[1].raw = 4
         sw[4].raw = round(30.0 * scale[4])
-        az, direction, sweeps = 150.0, 1, 0
+        az, direction, sweeps = 170.0, 1, 0
         rig0, wall0 = rig.now_us, time.perf_counter()
         calls0, conv0 = timer.calls, timer.seconds
         while (rig.now_us - rig0) < rig_seconds * 1e6:
@@ -151,6 +155,7 @@ def run(sample: str | None, rig_seconds: float, seed: int) -> dict:
         return {
             "sample": sample or "test-signal plant",
             "seed": seed,
+            "theta_in_deg": theta_in,
             "rig_seconds": round(rig_s, 3),
             "wall_seconds": round(wall, 3),
             "wall_seconds_per_rig_minute": round(wall / rig_s * 60.0, 3),
@@ -170,12 +175,13 @@ def main(argv=None) -> int:
                     help="sample(s) to run (default: empty, aerogel, honeycomb, lamella; 'test' = test-signal plant)")
     ap.add_argument("--rig-seconds", type=float, default=60.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--theta-in", type=float, default=30.0, help="sample swivel during the sweeps (deg)")
     ap.add_argument("--no-write", action="store_true", help="print only")
     args = ap.parse_args(argv)
-    samples = args.sample or ["empty", "aerogel", "honeycomb", "lamella"]
+    samples = args.sample or ["test", "empty", "aerogel", "polymer", "honeycomb", "lamella", "clear"]
     runs = []
     for s in samples:
-        r = run(s, args.rig_seconds, args.seed)
+        r = run(s, args.rig_seconds, args.seed, args.theta_in)
         runs.append(r)
         print(f"{r['sample']:>18}: {r['wall_seconds_per_rig_minute']:6.2f} s wall per rig minute "
               f"({r['rig_seconds']:.1f} s rig in {r['wall_seconds']:.2f} s wall, {r['sweeps']} sweeps, "
@@ -184,7 +190,9 @@ def main(argv=None) -> int:
     if not args.no_write:
         RESULTS.parent.mkdir(parents=True, exist_ok=True)
         out = {"benchmark": "sim_speed", "machine": {"python": platform.python_version(),
-                                                     "processor": platform.processor() or platform.machine()},
+                                                     "processor": platform.processor() or platform.machine(),
+                                                     "cpus": os.cpu_count(),
+                                                     "load_average_at_end": [round(x, 2) for x in os.getloadavg()]},
                "target": "<= 10 s wall per rig minute at 2000 samples/s", "runs": runs}
         RESULTS.write_text(json.dumps(out, indent=2) + "\n")
         print(f"written {RESULTS.relative_to(REPO)}")

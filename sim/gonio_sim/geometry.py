@@ -141,8 +141,8 @@ class RigGeometry:
 
     def frames(self, steps) -> dict:
         """Sample-frame quantities for motor positions (J, 4):
-        x_in (J, 3) toward the source, d (J, 3) toward the detector,
-        beam_basis (J, 2, 3) the beam's cross-section axes, aperture_basis (J, 2, 3)."""
+        x_in (J, 3) toward the source, d (J, 3) toward the detector (and d_lab in the
+        lab), beam_basis (J, 2, 3) the beam's cross-section axes, aperture_basis (J, 2, 3)."""
         steps = np.atleast_2d(steps)
         a = self.angles_rad(steps)
         d_lab = detector_direction_lab(a[:, 2], a[:, 3])
@@ -153,6 +153,7 @@ class RigGeometry:
             return {
                 "x_in": np.broadcast_to(m.T @ SOURCE_DIRECTION_LAB, (j, 3)),
                 "d": d_lab @ m,
+                "d_lab": d_lab,
                 "beam_basis": np.broadcast_to(BEAM_BASIS_LAB @ m, (j, 2, 3)),
                 "aperture_basis": tan_lab @ m,
             }
@@ -161,6 +162,7 @@ class RigGeometry:
         return {
             "x_in": mt @ SOURCE_DIRECTION_LAB,
             "d": (mt @ d_lab[..., None])[..., 0],
+            "d_lab": d_lab,
             "beam_basis": np.swapaxes(mt @ BEAM_BASIS_LAB.T, -1, -2),
             "aperture_basis": np.swapaxes(mt @ np.swapaxes(tan_lab, -1, -2), -1, -2),
         }

@@ -29,6 +29,7 @@ import numpy as np
 from . import instrument
 from .beam import Beam
 from .geometry import RigGeometry
+from .shadow import unblocked_fraction
 
 SMOOTH_STEP, SMOOTH_CHUNK = 128, 64
 SINGULAR_STEP, SINGULAR_CHUNK = 8, 1024
@@ -36,8 +37,9 @@ MAX_LINES = 48
 DEFAULT_AXIS = 3          # the elevation, along which sweeps run
 
 
-def evaluate(sample, geometry: RigGeometry, beam: Beam, steps, parts: str = "all") -> np.ndarray:
-    """I / Sigma (1/sr) at motor positions steps (J, 4); parts: 'all', 'smooth' or 'singular'."""
+def evaluate(sample, geometry: RigGeometry, beam: Beam, steps, parts: str = "all", shadow: bool = True) -> np.ndarray:
+    """I / Sigma (1/sr) at motor positions steps (J, 4); parts: 'all', 'smooth' or
+    'singular'; with the detector head's shadow on the beam unless shadow=False."""
     steps = np.atleast_2d(np.asarray(steps, dtype=np.int64))
     f = geometry.frames(steps)
     x_in, d, eb, ab = f["x_in"], f["d"], f["beam_basis"], f["aperture_basis"]
@@ -55,6 +57,8 @@ def evaluate(sample, geometry: RigGeometry, beam: Beam, steps, parts: str = "all
         for sel in groups:
             j = sel[0]
             out[sel] += instrument.singular_signal(sample, x_in[j], d[sel], beam, eb[j])
+    if shadow:
+        out *= unblocked_fraction(f["d_lab"], beam)
     return out
 
 

@@ -241,3 +241,39 @@ def test_an_arc_jump_changes_detector_and_reference_differently():
         ratios.append(plant.optics.current(steps) / plant._ref_share)
     spread = (max(ratios) - min(ratios)) / np.mean(ratios)
     assert spread > 1e-3                                 # dividing by R(t)/R0 cannot undo a jump
+
+
+# -- eq. 3.3 through the plant's own tables and geometry ---------------------------------------
+def test_a_host_applying_eq_3_3_to_the_plants_currents_recovers_the_brtf():
+    from gonio_sim.geometry import theta_phi
+    ref = make_plant("empty", ideal=1)
+    step = 8                                            # 0.01 deg on the detector axes
+    az = np.arange(-1000, 1001, step) + 144000
+    elv = np.arange(-1000, 1001, step)
+    h = math.radians(step / 800.0)
+    sigma = 0.0
+    for e in elv:
+        row = np.array([ref.optics.current((0, 0, int(a), int(e))) for a in az])
+        sigma += float(row.sum()) * math.cos(math.radians(e / 800.0)) * h * h
+    # Sigma: the solid-angle integral of the reference beam = the full beam seen by the aperture
+    assert sigma == pytest.approx(ref.beam_current_a * ref.beam_nominal.detector_solid_angle_sr, rel=1e-4)
+    lam = make_plant("lambert", ideal=1)
+    for steps in [(0, 0, 136000, 4000), (0, 24000, 150000, -8000), (5000, -16000, 120000, 20000)]:
+        current = lam.optics.current(steps)
+        theta_out, _ = theta_phi(lam.geometry.frames([steps])["d"][0])
+        brtf = current / (abs(math.cos(theta_out)) * sigma)
+        assert brtf == pytest.approx(1.0 / math.pi, rel=3e-4)
+
+
+def test_the_detector_head_shadows_the_beam_only_near_retro_reflection():
+    from gonio_sim.beam import Beam
+    from gonio_sim.geometry import detector_direction_lab
+    from gonio_sim.shadow import HEAD_RADIUS_M, unblocked_fraction
+    beam = Beam()
+    sigma = math.hypot(beam.footprint_sigma_m, 0.5 * beam.source_radius_rad)
+    d = detector_direction_lab(np.radians([0.0, 3.0, 90.0, 180.0]), np.zeros(4))
+    f = unblocked_fraction(d, beam)
+    assert f[0] == pytest.approx(math.exp(-HEAD_RADIUS_M**2 / (2 * sigma**2)), abs=1e-12)
+    assert list(f[1:]) == [1.0, 1.0, 1.0]
+    p = make_plant(Lambert(tau=0.5, rho=0.5), ideal=1)          # a diffuse reflector
+    assert 0.0 <= p.optics.current((0, 0, 0, 0)) < 1e-6 * p.optics.current((0, 0, 4000, 0))
