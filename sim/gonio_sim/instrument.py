@@ -24,6 +24,8 @@ functions near a box corner).
 """
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -96,12 +98,33 @@ def singular_signal(sample, x_in, d, beam: Beam, beam_basis) -> np.ndarray:
     return out
 
 
+_RING_TREES: "collections.OrderedDict" = collections.OrderedDict()
+
+
+def _ring_tree(ring, s, beam: Beam):
+    """The ring's points as the detector sees them from footprint point s, in a k-d tree
+    (kept for the few rings in use: a sweep asks for the same ring chunk after chunk)."""
+    key = (id(ring), tuple(np.round(s, 15)), beam.distance_m)
+    hit = _RING_TREES.get(key)
+    if hit is not None and hit[0] is ring:
+        _RING_TREES.move_to_end(key)
+        return hit[1]
+    tree = cKDTree(_parallax(ring.directions, s, beam))
+    _RING_TREES[key] = (ring, tree)
+    if len(_RING_TREES) > 8:
+        _RING_TREES.popitem(last=False)
+    return tree
+
+
 def ring_signal(ring, d, beam: Beam, s=np.zeros(3)) -> np.ndarray:
     """A ring as a line of deltas; only (detector, ring point) pairs within the kernel's
     reach are evaluated (a k-d tree on the unit vectors finds them)."""
-    c = _parallax(ring.directions, s, beam)
+    # a circle about the normal: no direction farther from its polar angle than the reach sees it
+    theta_d = np.arccos(np.clip(d[:, 2], -1.0, 1.0))
+    if np.min(np.abs(theta_d - ring.theta_rad)) > beam.reach_rad + float(np.linalg.norm(s)) / beam.distance_m:
+        return np.zeros(len(d))
     chord = 2.0 * np.sin(0.5 * beam.reach_rad)
-    pairs = cKDTree(d).sparse_distance_matrix(cKDTree(c), chord, output_type="ndarray")
+    pairs = cKDTree(d).sparse_distance_matrix(_ring_tree(ring, s, beam), chord, output_type="ndarray")
     if len(pairs) == 0:
         return np.zeros(len(d))
     i, j = pairs["i"], pairs["j"]
