@@ -31,7 +31,7 @@ for input u(t) = G i(t) linear from u0 to u1 over T, output v0 at the start,
 The filtered noise is an Ornstein-Uhlenbeck process sampled exactly: its end value and
 its mean over the period are drawn jointly from their Gaussian distribution.
 
-Reference: a fixed-gain amplifier, 2e4 V/A (true gain +-0.1 %), 20 us, its own offset,
+Reference: a fixed-gain amplifier, 2.5e3 V/A (true gain +-0.1 %), 20 us, its own offset,
 on the same ADC at the same instant.
 
 `ideal`: nominal gains and time constants, no offsets, no noise, no dark current, exact
@@ -54,7 +54,7 @@ KT4 = 4.0 * 1.380649e-23 * 296.0
 Q_E = 1.602176634e-19
 OPAMP_CURRENT_NOISE = 0.6e-15
 ADC_NOISE_V = 1.0e-6
-REFERENCE_GAIN_V_PER_A = 2.0e4
+REFERENCE_GAIN_V_PER_A = 2.5e3
 REFERENCE_TAU_US = 20.0
 DARK_CURRENT_A = 20e-15
 PICKUP_CURRENT_A = 10e-15
@@ -138,13 +138,13 @@ class Amplifier:
         self.v = max(-RAIL_V, min(RAIL_V, self.stages[stage].gain_v_per_a * i_a))
         self.x = 0.0
 
-    def convert(self, i0: float, i1: float, stage: int, period_us: int, z1: float, z2: float, z3: float) -> float:
+    def convert(self, i0_a: float, i1_a: float, stage: int, period_us: int, z1: float, z2: float, z3: float) -> float:
         """Volts at the ADC input averaged over the period in which the input went
         linearly from i0 to i1 amperes, and the ADC's own error; z1..z3 standard normals."""
         st = self.stages[stage]
         e, a, c11, c21, c22, k = self.coefficients(stage, period_us)
         g = st.gain_v_per_a
-        u0, u1 = g * i0, g * i1
+        u0, u1 = g * i0_a, g * i1_a
         slope_tau = (u1 - u0) * k
         start = self.v - u0 + slope_tau
         mean = 0.5 * (u0 + u1) - slope_tau + start * a
@@ -156,7 +156,7 @@ class Amplifier:
             mean = -RAIL_V
         if self.noise:
             # output rms of the filtered white current noise: G e_n / (2 sqrt(tau))
-            sigma = g * math.sqrt(st.noise_a_rthz**2 + 2.0 * Q_E * abs(i1)) / (2.0 * math.sqrt(st.tau_s))
+            sigma = g * math.sqrt(st.noise_a_rthz**2 + 2.0 * Q_E * abs(i1_a)) / (2.0 * math.sqrt(st.tau_s))
             x0 = self.x
             self.x = e * x0 + sigma * c11 * z1
             mean += a * x0 + sigma * (c21 * z1 + c22 * z2)

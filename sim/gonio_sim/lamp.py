@@ -12,7 +12,7 @@ jump.  Model, all relative to the nominal beam:
   jumps      a Poisson process, mean interval jump_interval_s; at each jump the power
              level, the source's angular centre, the footprint's centre and its width
              take new values, mean-reverting (new = 0.6 old + N(0, s)) with
-             s = jump_pct % (power), 0.01 deg (angle), 0.3 mm (centre), 1.5 % (width),
+             s = jump_pct % (power), 0.01 deg (angle), 0.3 mm (centre), 0.5 % (width),
              each clipped to 3 s;
   flicker    white, flicker_pct % rms per conversion, common to detector and reference
              (it reaches both through the same beam at the same instant).
@@ -22,9 +22,13 @@ P(t) / P0 = (1 + drift(t)) (1 + level(t)) (1 + flicker): the slow part stays wit
 times are drawn in time order from their own random stream), so they do not depend on
 when the firmware happens to sample.  `ideal` turns all of it off.
 
-Reference detector: a 6 mm cell 0.5 mm off the beam's nominal axis on the 10 % branch;
-its share of the beam is the Gaussian cross-section's mass on the cell (Rice
-distribution), recomputed per lamp state.
+Reference detector: on the 10 % branch, behind a 24 mm field stop 0.5 mm off the beam's
+nominal axis; the splitter's ratio varies by 2 % per cm across the beam.  Its share of
+the beam is the Gaussian cross-section's mass inside the stop (Rice distribution) times
+the splitter's ratio at the beam's centre, recomputed per lamp state: a jump that moves
+or widens the beam changes it by up to a few 0.1 % for the widest beams, ~0.05 % for the
+default 10 mm beam, while the detector's signal of a peaked sample changes with the
+beam's shape and direction.
 """
 from __future__ import annotations
 
@@ -38,8 +42,9 @@ from scipy import stats
 from .beam import Beam
 
 SPLIT_FRACTION = 0.10
-REFERENCE_CELL_RADIUS_M = 3.0e-3
+REFERENCE_CELL_RADIUS_M = 12.0e-3
 REFERENCE_CELL_OFFSET_M = (0.5e-3, 0.0)
+SPLITTER_GRADIENT_PER_M = 2.0          # the split ratio changes by 2 % per cm across the beam
 REVERSION = 0.6
 
 
@@ -53,11 +58,14 @@ class LampState:
 
 
 def reference_share(beam: Beam) -> float:
-    """Fraction of the beam's power that falls on the reference cell (of the split beam)."""
+    """Share of the split beam's power that the reference cell measures: the Gaussian
+    cross-section's mass inside the cell's field stop, weighted by the splitter's
+    gradient at the beam's centre."""
     sigma = beam.footprint_sigma_m
     mu = math.hypot(beam.footprint_offset_m[0] - REFERENCE_CELL_OFFSET_M[0],
                     beam.footprint_offset_m[1] - REFERENCE_CELL_OFFSET_M[1])
-    return float(stats.ncx2.cdf((REFERENCE_CELL_RADIUS_M / sigma) ** 2, 2, (mu / sigma) ** 2))
+    inside = float(stats.ncx2.cdf((REFERENCE_CELL_RADIUS_M / sigma) ** 2, 2, (mu / sigma) ** 2))
+    return inside * (1.0 + SPLITTER_GRADIENT_PER_M * beam.footprint_offset_m[0])
 
 
 class Lamp:
@@ -98,7 +106,7 @@ class Lamp:
         while self._next_us <= t_us:
             s = self._states[-1]
             r = self._jump_rng
-            sd = (self.jump_pct / 100.0, math.radians(0.01), 0.3e-3, 0.015)
+            sd = (self.jump_pct / 100.0, math.radians(0.01), 0.3e-3, 0.005)
 
             def new(old, sigma):
                 return float(np.clip(REVERSION * old + r.normal(0.0, sigma), -3 * sigma, 3 * sigma))
