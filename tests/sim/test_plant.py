@@ -277,3 +277,21 @@ def test_the_detector_head_shadows_the_beam_only_near_retro_reflection():
     assert list(f[1:]) == [1.0, 1.0, 1.0]
     p = make_plant(Lambert(tau=0.5, rho=0.5), ideal=1)          # a diffuse reflector
     assert 0.0 <= p.optics.current((0, 0, 0, 0)) < 1e-6 * p.optics.current((0, 0, 4000, 0))
+
+
+def test_the_signal_lags_the_latched_position_by_half_a_period_plus_tau():
+    # bidirectional sweeps through the reference beam (the 1995 registration test, fig. 3.5)
+    v, period = 20.0, 500e-6
+    with Session(sample="empty", ideal=1) as s:
+        s.ready(sample_axes=False)
+        s.manual_gain(0)
+        s.move(3, 180.0)
+        centres = []
+        for a, b in ((-1.0, 1.0), (1.0, -1.0)):
+            smp = s.sweep(4, a, b, v)
+            el_deg = np.array([x[5] for x in smp]) / s.scale[4]
+            c = np.array([x[1] for x in smp], dtype=float)
+            top = c > 1e-4 * c.max()                    # the whole peak: no bias from a threshold
+            centres.append(float(np.sum(el_deg[top] * c[top]) / np.sum(c[top])))
+        tau = s.plant.detector.stages[0].tau_s
+    assert centres[0] - centres[1] == pytest.approx(v * (period + 2 * tau), abs=1e-4)
