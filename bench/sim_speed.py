@@ -2,11 +2,14 @@
 samples/s, firmware, bus and physical model included.
 
 The rig is driven exactly as the host drives it, through python-can and canopen: NMT
-start, homing of all four axes, the sample swivelled to theta_in = 30 deg, then
+start, homing of all four axes, the sample turned to phi_in = 90 deg (source "above",
+which makes the lamella redirect) and swivelled to theta_in = 30 deg, then
 elevation sweeps (object 0x2140) of -85..+85 deg at 30 deg/s, alternating in direction,
-stepping the azimuth by 2 deg from 170 deg between them (so the sweeps cross the
-straight-through beam, the forward lobes and the honeycomb's ring), until the requested
-rig time has passed.  Only the sweeps are timed.  The sample stream (TPDO 1 and 2) is decoded
+stepping the azimuth from -128 deg by -6.5 deg between them (inside the azimuth's
+software limits of +-185 deg), so that the sweeps cross the lamella's band (azimuth
+-133..-127 deg), the honeycomb's ring (radius 30 deg about azimuth -150 deg), the forward
+lobes and, at -180 deg, the straight-through beam, until the requested rig time has
+passed.  Only the sweeps and the moves between them are timed.  The sample stream (TPDO 1 and 2) is decoded
 as the demo session does, so the bus work is the real one.
 
     python bench/sim_speed.py [--sample aerogel] [--rig-seconds 60] [--seed 0]
@@ -129,12 +132,13 @@ def run(sample: str | None, rig_seconds: float, seed: int, theta_in: float = 30.
             home(node, n)
         scale = {n: node.sdo[0x2010 + n - 1][1].raw / node.sdo[0x2010 + n - 1][2].raw for n in (1, 2, 3, 4)}
         node.sdo[0x2100][1].raw = 2000
+        move(node, 1, round(90.0 * scale[1]))          # rotation 90 deg: phi_in = 180 - 90 = 90 deg
         move(node, 2, round(theta_in * scale[2]))
-        move(node, 3, round(170 * scale[3]))
+        move(node, 3, round(-128.0 * scale[3]))
         sw = node.sdo[0x2140]
         sw[1].raw = 4
         sw[4].raw = round(30.0 * scale[4])
-        az, direction, sweeps = 170.0, 1, 0
+        az, direction, sweeps = -128.0, 1, 0
         rig0, wall0 = rig.now_us, time.perf_counter()
         calls0, conv0 = timer.calls, timer.seconds
         while (rig.now_us - rig0) < rig_seconds * 1e6:
@@ -146,7 +150,7 @@ def run(sample: str | None, rig_seconds: float, seed: int, theta_in: float = 30.
                 raise TimeoutError("a sweep did not finish")
             sweeps += 1
             direction = -direction
-            az += 2.0
+            az = az - 6.5 if az - 6.5 >= -180.0 else -128.0
             move(node, 3, round(az * scale[3]))
         wall = time.perf_counter() - wall0
         rig_s = (rig.now_us - rig0) / 1e6
@@ -156,6 +160,7 @@ def run(sample: str | None, rig_seconds: float, seed: int, theta_in: float = 30.
             "sample": sample or "test-signal plant",
             "seed": seed,
             "theta_in_deg": theta_in,
+            "phi_in_deg": 90.0,
             "rig_seconds": round(rig_s, 3),
             "wall_seconds": round(wall, 3),
             "wall_seconds_per_rig_minute": round(wall / rig_s * 60.0, 3),
