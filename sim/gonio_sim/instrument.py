@@ -24,7 +24,7 @@ functions near a box corner).
 """
 from __future__ import annotations
 
-import collections
+import math
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -91,45 +91,52 @@ def singular_signal(sample, x_in, d, beam: Beam, beam_basis) -> np.ndarray:
         if delta.weight > 0:
             c = _parallax(delta.direction, s, beam)
             out += delta.weight * beam.kernel(_angle(d, c))
-    for ring in sample.rings(xc):
-        out += ring_signal(ring, d, beam, s)
+    theta_d = np.arccos(np.clip(d[:, 2], -1.0, 1.0))
+    margin = beam.reach_rad + float(np.linalg.norm(s)) / beam.distance_m
+    if any(np.min(np.abs(theta_d - t)) <= margin for t in sample.ring_polar_angles(xc)):
+        for ring in sample.rings(xc):
+            out += ring_signal(ring, d, beam, s)
     for band in sample.bands(xc):
         out += band_signal(band, d, beam)
     return out
 
 
-_RING_TREES: "collections.OrderedDict" = collections.OrderedDict()
-
-
-def _ring_tree(ring, s, beam: Beam):
-    """The ring's points as the detector sees them from footprint point s, in a k-d tree
-    (kept for the few rings in use: a sweep asks for the same ring chunk after chunk)."""
-    key = (id(ring), tuple(np.round(s, 15)), beam.distance_m)
-    hit = _RING_TREES.get(key)
-    if hit is not None and hit[0] is ring:
-        _RING_TREES.move_to_end(key)
-        return hit[1]
-    tree = cKDTree(_parallax(ring.directions, s, beam))
-    _RING_TREES[key] = (ring, tree)
-    if len(_RING_TREES) > 8:
-        _RING_TREES.popitem(last=False)
-    return tree
-
-
 def ring_signal(ring, d, beam: Beam, s=np.zeros(3)) -> np.ndarray:
     """A ring as a line of deltas; only (detector, ring point) pairs within the kernel's
-    reach are evaluated (a k-d tree on the unit vectors finds them)."""
-    # a circle about the normal: no direction farther from its polar angle than the reach sees it
+    reach are evaluated: found by index on a uniform ring, by a k-d tree otherwise."""
+    out = np.zeros(len(d))
     theta_d = np.arccos(np.clip(d[:, 2], -1.0, 1.0))
-    if np.min(np.abs(theta_d - ring.theta_rad)) > beam.reach_rad + float(np.linalg.norm(s)) / beam.distance_m:
-        return np.zeros(len(d))
+    margin = beam.reach_rad + float(np.linalg.norm(s)) / beam.distance_m
+    near = np.flatnonzero(np.abs(theta_d - ring.theta_rad) <= margin)
+    if near.size == 0:
+        return out
+    dn = d[near]
+    m = len(ring.weights)
+    sin_r = math.sin(ring.theta_rad)
+    if ring.phi0_rad is not None and sin_r > 0:
+        step = 2.0 * math.pi / m
+        # the azimuth difference at which a ring point is `margin` away from a direction:
+        # cos(margin) = cos(th_d) cos(th_r) + sin(th_d) sin(th_r) cos(dphi)
+        td = theta_d[near]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cdp = (math.cos(margin) - np.cos(td) * math.cos(ring.theta_rad)) / (np.sin(td) * sin_r)
+        dphi = float(np.max(np.arccos(np.clip(np.nan_to_num(cdp, nan=-1.0), -1.0, 1.0))))
+        half = int(min(m // 2, math.ceil(dphi / step) + 1))
+        k0 = np.rint((np.arctan2(dn[:, 1], dn[:, 0]) - ring.phi0_rad) / step).astype(np.int64)
+        j = np.mod(k0[:, None] + np.arange(-half, half + 1)[None, :], m)          # (n, 2 half + 1)
+        if 2 * half + 1 >= m:
+            j = np.broadcast_to(np.arange(m), (len(dn), m))
+        c = _parallax(ring.directions[j], s, beam)
+        k = beam.kernel(_angle(dn[:, None, :], c)) * ring.weights[j]
+        out[near] = k.sum(axis=1)
+        return out
     chord = 2.0 * np.sin(0.5 * beam.reach_rad)
-    pairs = cKDTree(d).sparse_distance_matrix(_ring_tree(ring, s, beam), chord, output_type="ndarray")
-    if len(pairs) == 0:
-        return np.zeros(len(d))
-    i, j = pairs["i"], pairs["j"]
-    k = beam.kernel(2.0 * np.arcsin(0.5 * pairs["v"])) * ring.weights[j]
-    return np.bincount(i, weights=k, minlength=len(d))
+    pairs = cKDTree(dn).sparse_distance_matrix(cKDTree(_parallax(ring.directions, s, beam)), chord,
+                                               output_type="ndarray")
+    if len(pairs):
+        k = beam.kernel(2.0 * np.arcsin(0.5 * pairs["v"])) * ring.weights[pairs["j"]]
+        out[near] = np.bincount(pairs["i"], weights=k, minlength=len(dn))
+    return out
 
 
 def band_signal(band, d, beam: Beam) -> np.ndarray:

@@ -99,11 +99,11 @@ def test_ring_signal_integrates_to_the_ring_flux():
     ring = sample.rings(x_in)[0]
     # integrate over a square about the normal holding the whole ring (radius 3 deg) and
     # the straight beam
-    dirs, d_omega = tangent_grid(np.array([0.0, 0.0, -1.0]), 3.0 * DEG + beam.reach_rad, 401)
+    dirs, d_omega = tangent_grid(np.array([0.0, 0.0, -1.0]), 3.0 * DEG + beam.reach_rad, 151)
     xi, eb, ab = frames_for(3, 0, dirs)
     s = instrument.singular_signal(sample, xi, dirs, beam, eb)   # the smooth part reflects only
     tau = sample.tau_dh(3.0)
-    assert float(np.sum(s * d_omega)) == pytest.approx(tau, rel=2e-4)
+    assert float(np.sum(s * d_omega)) == pytest.approx(tau, rel=2e-5)
     assert float(ring.weights.sum()) < tau
 
 

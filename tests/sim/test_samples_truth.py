@@ -187,14 +187,17 @@ def test_honeycomb_transmittance_matches_a_ray_trace_of_the_capillary(theta):
     assert s.rho_dh(theta) == pytest.approx((1 - s.f_open) * s.rho_top, abs=1e-15)
 
 
-@pytest.mark.parametrize("theta", [0.5, 3.0, 12.0, 40.0, 70.0])
-def test_honeycomb_ring_and_straight_beam_carry_exactly_tau(theta):
+@pytest.mark.parametrize("theta", [0.5, 3.0, 12.0, 12.37, 40.0, 70.0])
+def test_honeycomb_ring_density_and_straight_beam_carry_exactly_tau(theta):
     s = Honeycomb()
     x = incidence(theta, 250.0)
     straight = s.deltas(x)[0].weight
+    m = 20000
+    density_flux = float(s.ring_density(math.cos(theta * DEG), m).sum()) * 2 * math.pi / m
+    assert straight + density_flux == pytest.approx(s.tau_dh(theta, 250.0), rel=1e-6)
     rings = s.rings(x)
     ring_flux = float(sum(r.weights.sum() for r in rings))
-    assert straight + ring_flux == pytest.approx(s.tau_dh(theta, 250.0), rel=1e-6)
+    assert straight + ring_flux == pytest.approx(s.tau_dh(theta, 250.0), rel=1e-12)
     for r in rings:   # the ring keeps the polar angle: theta_out = 180 - theta_in
         assert np.allclose(np.degrees(np.arccos(r.directions[:, 2])), 180.0 - theta, atol=1e-9)
 

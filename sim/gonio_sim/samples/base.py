@@ -43,12 +43,15 @@ class Delta:
 
 @dataclasses.dataclass(frozen=True)
 class Ring:
-    """Flux spread along a curve, given as points (M, 3) carrying weights (M,) that sum
-    to the ring's flux fraction; the points are spaced well below the kernel's width.
-    The curve lies at polar angle `theta_rad` from +z (a circle about the normal)."""
+    """Flux spread along a circle about the normal at polar angle `theta_rad` from +z,
+    given as points (M, 3) carrying weights (M,) that sum to the ring's flux fraction;
+    the points are spaced well below the kernel's width.  With `phi0_rad` set, point k
+    lies at azimuth phi0_rad + 2 pi k / M (uniform), which lets the instrument find the
+    points near a direction by index rather than by search."""
     directions: np.ndarray
     weights: np.ndarray
     theta_rad: float
+    phi0_rad: float | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,12 +129,18 @@ class Sample:
     def rings(self, x_in) -> list[Ring]:
         back, xf = self._mirrored(x_in)
         out = self._rings_front(xf)
-        return [Ring(r.directions * _FLIP, r.weights, math.pi - r.theta_rad) for r in out] if back else out
+        return [Ring(r.directions * _FLIP, r.weights, math.pi - r.theta_rad, r.phi0_rad) for r in out] if back else out
 
     def bands(self, x_in) -> list[Band]:
         back, xf = self._mirrored(x_in)
         out = self._bands_front(xf)
         return [dataclasses.replace(b, side=-b.side) for b in out] if back else out
+
+    def ring_polar_angles(self, x_in) -> list[float]:
+        """Polar angles (from +z) of the rings of this incidence; samples whose rings are
+        costly to build override it with a formula, so that detector positions far from
+        every ring need not build them."""
+        return [r.theta_rad for r in self.rings(x_in)]
 
     def _deltas_front(self, x_in) -> list[Delta]:
         return []

@@ -16,7 +16,9 @@ floor(x) + 1), and the entry angle alpha has density (2/pi) cos^2(alpha).  Hence
   reflected (N >= 1):    a ring at theta_out = 180 - theta_in with azimuthal density
       g(psi) = f_open sum_N rho_w^N / (2N) sum_j (2/pi) cos^2(alpha_j) Lambda(x(alpha_j) - N),
       alpha_j = (N pi - psi - 2 pi j) / (2N),   psi = phi_out - phi_in - pi,
-    evaluated on a grid of psi fine enough (<= 0.009 deg on the sky) for the kernel;
+    evaluated on a grid of psi fine enough (<= 0.009 deg on the sky) for the kernel, at
+    incidences on a 0.05 deg grid, blended linearly in between and scaled to the exact
+    ring flux tau_dh - straight;
   tau_dh = f_open integral (2/pi) cos^2(alpha) [(1 - f) rho_w^n + f rho_w^(n+1)] d alpha,
     n = floor(x), f = x - n: a 1-D quadrature between the breakpoints cos(alpha) = q / n.
 
@@ -36,6 +38,7 @@ import numpy as np
 from .base import Delta, Ring, Sample
 
 RING_SPACING_RAD = 1.5e-4
+DENSITY_GRID_DEG = 0.05
 
 
 def _hat(u):
@@ -57,6 +60,7 @@ class Honeycomb(Sample):
         # beyond this many reflections the remaining flux is < 1e-13
         self.n_max = max(2, int(math.ceil(math.log(1e-13) / math.log(max(self.rho_w, 1e-6)))))
         self._ring_cache = lru_cache(maxsize=64)(self._ring_uncached)
+        self._density_cache = lru_cache(maxsize=16)(self._grid_density)
 
     # -- finite part: the wall tops ---------------------------------------------------------
     def _smooth_front(self, x_in, x_out):
@@ -112,28 +116,35 @@ class Honeycomb(Sample):
         carried by rays with at least one wall reflection."""
         q = self._q(cos_in)
         scale = m / (2.0 * math.pi)
-        ks, vals = [], []
-        for n in range(1, self.n_max + 1):
-            c_lo = q / (n + 1)
-            c_hi = 1.0 if n == 1 else min(1.0, q / (n - 1))
-            if c_lo >= 1.0 or c_hi <= c_lo:
-                continue
-            a1, a2 = math.acos(c_hi), math.acos(c_lo)
-            # lambda = n (pi - 2 alpha) over both branches alpha in +-(a1, a2); the branches
-            # meet at lambda = n pi when a1 = 0, which must be counted once
-            k = np.concatenate([
-                np.arange(math.ceil(n * (math.pi - 2 * a2) * scale), math.ceil(n * math.pi * scale - 2 * n * a1 * scale)),
-                np.arange(math.ceil(n * (math.pi + 2 * a1) * scale), math.floor(n * (math.pi + 2 * a2) * scale) + 1)])
-            if k.size == 0:
-                continue
-            alpha = 0.5 * (math.pi - (2.0 * math.pi * k / m) / n)
-            ca = np.cos(alpha)
-            ks.append(k % m)
-            vals.append((2.0 / math.pi) * ca**2 / (2.0 * n) * _hat(q / np.maximum(ca, 1e-300) - n) * self.rho_w**n)
-        if not ks:
+        n = np.arange(1, self.n_max + 1, dtype=float)
+        c_lo = q / (n + 1.0)
+        c_hi = np.where(n == 1, 1.0, np.minimum(1.0, q / np.maximum(n - 1.0, 1.0)))
+        ok = (c_lo < 1.0) & (c_hi > c_lo)
+        n, c_lo, c_hi = n[ok], c_lo[ok], c_hi[ok]
+        if n.size == 0:
             return np.zeros(m)
-        g = np.bincount(np.concatenate(ks), weights=np.concatenate(vals), minlength=m)
+        a1, a2 = np.arccos(c_hi), np.arccos(c_lo)
+        # lambda = n (pi - 2 alpha) over both branches alpha in +-(a1, a2); the branches
+        # meet at lambda = n pi when a1 = 0, which must be counted once
+        lo = np.concatenate([np.ceil(n * (math.pi - 2 * a2) * scale), np.ceil(n * (math.pi + 2 * a1) * scale)])
+        hi = np.concatenate([np.ceil(n * math.pi * scale - 2 * n * a1 * scale) - 1,
+                             np.floor(n * (math.pi + 2 * a2) * scale)])
+        nn = np.concatenate([n, n])
+        count = np.maximum(hi - lo + 1, 0).astype(np.int64)
+        if count.sum() == 0:
+            return np.zeros(m)
+        start = np.repeat(lo.astype(np.int64), count)
+        offset = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        k = start + offset
+        nk = np.repeat(nn, count)
+        alpha = 0.5 * (math.pi - (2.0 * math.pi * k / m) / nk)
+        ca = np.cos(alpha)
+        val = (2.0 / math.pi) * ca**2 / (2.0 * nk) * _hat(q / np.maximum(ca, 1e-300) - nk) * self.rho_w**nk
+        g = np.bincount(k % m, weights=val, minlength=m)
         return self.f_open * g
+
+    def _grid_density(self, k: int, m: int) -> np.ndarray:
+        return self.ring_density(math.cos(math.radians(k * DENSITY_GRID_DEG)), m)
 
     def _ring_uncached(self, x_in: tuple) -> Ring | None:
         x_in = np.asarray(x_in)
@@ -141,10 +152,28 @@ class Honeycomb(Sample):
         sin_in = math.sqrt(max(0.0, 1.0 - cos_in**2))
         if self._q(cos_in) == 0.0:
             return None
-        m = int(min(40000, max(4096, math.ceil(2.0 * math.pi * sin_in / RING_SPACING_RAD))))
-        weights = self.ring_density(cos_in, m) * (2.0 * math.pi / m)
+        # the ring's azimuthal shape changes slowly with theta_in: blend the densities of
+        # the neighbouring 0.05 deg grid incidences (cached, so sweeping a sample axis does
+        # not recompute them per position) and scale to the exact ring flux
+        theta = math.degrees(math.acos(min(1.0, cos_in)))
+        k = int(theta // DENSITY_GRID_DEG)
+        u = theta / DENSITY_GRID_DEG - k
+        sin_hi = math.sin(math.radians((k + 1) * DENSITY_GRID_DEG))
+        need = 2.0 * math.pi * max(sin_hi, sin_in) / RING_SPACING_RAD
+        m = 4096 if need <= 4096 else 1 << math.ceil(math.log2(need))     # powers of 2: the cache hits
+        g = self._density_cache(k, m) if u < 1e-12 else \
+            (1.0 - u) * self._density_cache(k, m) + u * self._density_cache(k + 1, m)
+        total = float(g.sum()) * 2.0 * math.pi / m
+        flux = self.flux(x_in)[0] - self.f_open * self.unobstructed_fraction(cos_in)
+        if total <= 0.0 or flux <= 0.0:
+            return None
+        weights = g * (flux / total) * (2.0 * math.pi / m)
         phi_in = math.atan2(x_in[1], x_in[0])
         phi = phi_in + math.pi + 2.0 * math.pi * np.arange(m) / m
         dirs = np.stack([sin_in * np.cos(phi), sin_in * np.sin(phi), np.full(m, -cos_in)], axis=-1)
-        keep = weights > 0
-        return Ring(dirs[keep], weights[keep], math.pi - math.acos(min(1.0, cos_in)))
+        return Ring(dirs, weights, math.pi - math.acos(min(1.0, cos_in)), phi_in + math.pi)
+
+    def ring_polar_angles(self, x_in) -> list[float]:
+        """Polar angles of the rings, without building them: the cheap reach test."""
+        x_in = np.asarray(x_in, dtype=float)
+        return [] if self._q(float(x_in[2])) == 0.0 else [math.pi - math.acos(min(1.0, float(x_in[2])))]
