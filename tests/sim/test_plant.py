@@ -181,7 +181,10 @@ def test_true_gains_and_time_constants_are_a_little_off_nominal():
     assert all(abs(d) <= 0.006 for d in dev) and max(abs(d) for d in dev) > 5e-4
     dt = [s.tau_s / (t * 1e-6) - 1 for s, t in zip(stages, el.NOMINAL_TAU_US)]
     assert all(abs(d) <= 0.05 for d in dt)
-    assert abs(stages[7].offset_v) > abs(stages[0].offset_v) * 0 and abs(stages[7].offset_v) < 0.1
+    for st in stages:   # V_os + bias x gain + switch charge, each within 5 sigma
+        assert abs(st.offset_v) <= 5 * 20e-6 + 5 * 1.5e-12 * st.gain_v_per_a + 5 * 10e-6
+    offsets = [s.offset_v for s in stages]
+    assert len(set(offsets)) == 8
 
 
 def test_dark_noise_at_the_highest_gain_matches_the_amplifier_model():

@@ -160,7 +160,6 @@ def trace_capillary(q, rho_w, n=700):
         c = px**2 + py**2 - 1
         t = -b + np.sqrt(np.maximum(b * b - c, 0.0))
         go = active & (t < left)
-        stop = active & ~go
         active = go
         left = np.where(go, left - t, left)
         px = np.where(go, px + t * dx, px)
@@ -173,7 +172,6 @@ def trace_capillary(q, rho_w, n=700):
         # nudge inward to avoid re-hitting the same point
         px = np.where(go, px * (1 - 1e-12), px)
         py = np.where(go, py * (1 - 1e-12), py)
-        del stop
     return float(np.mean(rho_w**hits)), float(np.mean(hits == 0))
 
 
@@ -214,31 +212,25 @@ def trace_channel(beta_rel, ratio, r_top, r_bot, n=200000):
     """Rays entering a channel of unit width between two slat lines at angle beta_rel to
     them, reflecting until they have run the slat depth (ratio = depth / width); returns
     the (straight, even >= 2, odd) flux fractions."""
-    h = (np.arange(n) + 0.5) / n
-    straight = even = odd = 0.0
-    for h0 in (h,):
-        y = h0.copy()
-        going_down = beta_rel >= 0
-        run = np.full(n, ratio)
-        slope = math.tan(abs(beta_rel))
-        refl = np.ones(n)
-        count = np.zeros(n, int)
-        down = np.full(n, going_down)
-        active = np.ones(n, bool)
-        for _ in range(10000):
-            if slope == 0 or not active.any():
-                break
-            dist = np.where(down, y, 1.0 - y) / slope        # run along the slat to the next wall
-            hit = active & (dist < run)
-            run = np.where(hit, run - dist, run)
-            refl = np.where(hit, refl * np.where(down, r_top, r_bot), refl)
-            y = np.where(hit, np.where(down, 0.0, 1.0), y)
-            down = np.where(hit, ~down, down)
-            count = count + hit
-            active = hit
-        straight = float(np.mean(count == 0))
-        even = float(np.mean(np.where((count > 0) & (count % 2 == 0), refl, 0.0)))
-        odd = float(np.mean(np.where(count % 2 == 1, refl, 0.0)))
+    y = (np.arange(n) + 0.5) / n          # entry height across the channel
+    slope = math.tan(abs(beta_rel))
+    run = np.full(n, ratio)
+    refl = np.ones(n)
+    count = np.zeros(n, int)
+    down = np.full(n, beta_rel >= 0)
+    active = np.ones(n, bool)
+    while slope > 0 and active.any():
+        dist = np.where(down, y, 1.0 - y) / slope           # run along the slat to the next wall
+        hit = active & (dist < run)
+        run = np.where(hit, run - dist, run)
+        refl = np.where(hit, refl * np.where(down, r_top, r_bot), refl)
+        y = np.where(hit, np.where(down, 0.0, 1.0), y)
+        down = np.where(hit, ~down, down)
+        count = count + hit
+        active = hit
+    straight = float(np.mean(count == 0))
+    even = float(np.mean(np.where((count > 0) & (count % 2 == 0), refl, 0.0)))
+    odd = float(np.mean(np.where(count % 2 == 1, refl, 0.0)))
     return straight, even, odd
 
 
@@ -248,14 +240,11 @@ def test_lamella_fractions_match_a_trace_of_the_slat_channel(theta, phi):
     s = Lamella()
     x = incidence(theta, phi)
     st, ev, od, beta_in, _ = (float(v) for v in s.fractions(x))
-    rel = beta_in - s.gamma
-    r1, r2 = (s.rho_top, s.rho_bot) if rel >= 0 else (s.rho_bot, s.rho_top)
-    t_st, t_ev, t_od = trace_channel(rel, s.ratio, s.rho_top, s.rho_bot)
+    t_st, t_ev, t_od = trace_channel(beta_in - s.gamma, s.ratio, s.rho_top, s.rho_bot)
     assert st == pytest.approx(s.f_open * t_st, abs=2e-5)
     assert ev == pytest.approx(s.f_open * t_ev, abs=2e-5)
     assert od == pytest.approx(s.f_open * t_od, abs=2e-5)
     assert s.tau_dh(theta, phi) == pytest.approx(st + ev + od, rel=1e-12)
-    del r1, r2
 
 
 @pytest.mark.parametrize("theta,phi", [(30.0, 90.0), (45.0, 80.0), (60.0, 100.0)])

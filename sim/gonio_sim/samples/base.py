@@ -73,13 +73,6 @@ class Band:
         s_eta = 0.5 * (e2 - e1) + 0.25 * (math.sin(2 * e2) - math.sin(2 * e1))
         return self.value * s_eta * (math.sin(b2) - math.sin(b1))
 
-    def contains(self, v) -> np.ndarray:
-        v = np.asarray(v, dtype=float)
-        eta = np.arcsin(np.clip(v[..., 0], -1.0, 1.0))
-        beta = np.arctan2(v[..., 1], self.side * v[..., 2])
-        return ((self.side * v[..., 2] > 0) & (eta >= self.eta_rad[0]) & (eta < self.eta_rad[1])
-                & (beta >= self.beta_rad[0]) & (beta < self.beta_rad[1]))
-
 
 def front_lit(x_in, *vectors):
     """Mirrors every vector through the sample plane where x_in comes from the back, so
