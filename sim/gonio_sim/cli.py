@@ -74,7 +74,15 @@ def _add_truth(sub) -> None:
     p.set_defaults(func=_cmd_truth)
 
 
-_SUBCOMMANDS = [_add_truth]
+def _add_serve(sub) -> None:
+    from . import serve
+    p = sub.add_parser("serve", help="the live endpoint: the rig paced to wall-clock time behind socketcand",
+                       description=serve.__doc__.splitlines()[0])
+    serve.add_arguments(p)
+    p.set_defaults(func=serve.run)
+
+
+_SUBCOMMANDS = [_add_truth, _add_serve]
 
 
 def main(argv=None) -> int:

@@ -54,6 +54,9 @@ class PhysicalPlant(Plant):
         self.lamp = Lamp(seed, ideal, lamp_drift_pct, arc_jump_interval_s, arc_jump_pct, flicker_pct)
         self.optics = Optics(sample, self.geometry, self.beam_nominal,
                              self.beam_current_a * self.beam_nominal.detector_solid_angle_sr)
+        self._sample_optics = self.optics   # what the holder holds when the sample is in
+        self._empty_optics: Optics | None = None
+        self._beam = self.beam_nominal
 
         def stream(k):
             return np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, k])))
@@ -93,6 +96,20 @@ class PhysicalPlant(Plant):
         super().attach(rig)
         self._rig = rig
 
+    # -- the operator's hands (gonio_sim.rig.Operator) --------------------------------------
+    def remove_sample(self) -> None:
+        """Empties the holder: the detector then sees the beam itself (the reference)."""
+        if self._empty_optics is None:
+            from .samples import get_sample
+            self._empty_optics = Optics(get_sample("empty"), self.geometry, self.beam_nominal, self.optics.scale)
+        self._empty_optics.set_beam(self._beam)
+        self.optics = self._empty_optics
+
+    def insert_sample(self) -> None:
+        """Puts the rig's sample (back) into the holder."""
+        self._sample_optics.set_beam(self._beam)
+        self.optics = self._sample_optics
+
     def _normals(self) -> list:
         self._z = self._noise.standard_normal(NOISE_BLOCK).tolist()
         self._zi = 0
@@ -105,6 +122,7 @@ class PhysicalPlant(Plant):
         self._level = 1.0 + st.level
         beam = self.beam_nominal.with_state(width_scale=st.width_scale, source_offset_rad=st.source_offset_rad,
                                             footprint_offset_m=st.footprint_offset_m)
+        self._beam = beam
         self.optics.set_beam(beam)
         self._ref_share = reference_share(beam)
 

@@ -18,14 +18,14 @@ def make_rig(**options) -> Rig:
     bitrate = int(options.pop("bitrate", 1_000_000))
     if bitrate != 1_000_000:
         raise ValueError(f"bitrate {bitrate}: the simulated bus runs at 1000000 bit/s only")
-    if sample not in (None, "test"):
-        from .samples import make_plant  # the physical samples
-        plant = make_plant(sample, **options)
-    else:
+    if sample == "test" or (sample is None and not options):
         options.pop("seed", None)  # the test signal is noise-free
         if options:
             raise ValueError(f"unknown gonio_sim option(s) {sorted(options)} for the test-signal rig")
         plant = TestSignalPlant()
+    else:  # the physical plant; with rig options but no sample, the empty holder
+        from .samples import make_plant
+        plant = make_plant(sample, **options)
     return Rig(plant=plant, node_id=node_id, clock=clock)
 
 

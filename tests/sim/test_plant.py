@@ -65,23 +65,37 @@ def test_the_bus_builds_a_physical_rig_from_string_options():
 
 # -- determinism ------------------------------------------------------------------------------
 def sweep_through_beam(**opts):
-    with Session(sample="empty", **opts) as s:
-        s.ready(sample_axes=False)
-        s.move(3, 180.0)
-        out = s.sweep(4, -1.0, 1.0, 10.0)
-    t0 = out[0][0]
-    return [(x[0] - t0,) + x[1:] for x in out]
+    """A sweep through the beam driven by the host's driver, which commands only at rest
+    and waits by PDO: so every command lands at the same virtual instant each run."""
+    from gonio.driver.acquisition import run_sweep, set_shutter
+    from gonio.driver.axes import all_axes
+    from gonio.driver.bus_uri import parse_bus_uri
+    from gonio.driver.device import Device
+    query = "&".join(f"{k}={v}" for k, v in dict(sample="empty", **opts).items())
+    with Device(parse_bus_uri(f"sim?{query}")) as dev:
+        axes = all_axes(dev)
+        for n in (3, 4):
+            axes[n].enable()
+            axes[n].home()
+        axes[3].move_to_deg(180.0)
+        set_shutter(dev, True)
+        r = run_sweep(dev, 4, axes[4].to_increments(-1.0), axes[4].to_increments(1.0), axes[4].to_increments(10.0),
+                      2000)
+    st = r.stream
+    t0 = int(st.time_us[0])
+    return [(int(t) - t0, int(d), int(g), int(ref), int(p)) for t, d, g, ref, p in
+            zip(st.time_us, st.fields["detector_raw"], st.flags["gain_stage"], st.fields["reference_raw"],
+                st.fields["latched_position"])], t0
 
 
 def test_same_seed_and_commands_give_bit_identical_counts():
-    # the lamp's drift and jumps are functions of absolute rig time, and the rig time at
-    # which a polled host command lands is the rig's business (rig.py); with them off,
-    # the plant must be exactly reproducible whatever the absolute time of the sweep
-    opts = dict(lamp_drift_pct=0, arc_jump_interval_s=1e7)
-    a = sweep_through_beam(seed=5, **opts)
-    b = sweep_through_beam(seed=5, **opts)
-    c = sweep_through_beam(seed=6, **opts)
+    # the full lamp model (drift and arc jumps, functions of absolute rig time) is on: the
+    # same commands put the sweep at the same rig time, so the counts must be identical
+    a, ta = sweep_through_beam(seed=5)
+    b, tb = sweep_through_beam(seed=5)
+    c, _ = sweep_through_beam(seed=6)
     assert len(a) > 300
+    assert ta == tb, "the sweep started at another rig time"
     assert a == b
     assert [x[1] for x in a] != [x[1] for x in c]
 

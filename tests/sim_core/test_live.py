@@ -14,7 +14,7 @@ from gonio.protocol_files import EDS_PATH
 
 @pytest.fixture
 def server():
-    p = subprocess.Popen([sys.executable, "-m", "gonio_sim.serve", "--port", "0", "--speed", "1"],
+    p = subprocess.Popen([sys.executable, "-m", "gonio_sim.cli", "serve", "--port", "0", "--speed", "1"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         line = p.stdout.readline()

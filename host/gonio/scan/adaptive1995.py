@@ -15,8 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .plan import Plan, Sweep
-from .strategy import Incidence, Look, Strategy, transmission_azimuths_deg
-from .uniform import ELEVATION_LIMIT_DEG
+from .strategy import Incidence, Look, Strategy, max_elevation_deg, transmission_azimuths_deg
 
 
 def high_ranges(el_deg: np.ndarray, value: np.ndarray, threshold: float, criterion: str) -> list[tuple[float, float]]:
@@ -81,7 +80,8 @@ class Adaptive1995(Strategy):
 
     def plans(self, inc: Incidence):
         azimuths = transmission_azimuths_deg(inc.swivel_deg, self.spacing)
-        lo, hi = -ELEVATION_LIMIT_DEG, ELEVATION_LIMIT_DEG
+        hi = max_elevation_deg(max(self.v_pre, self.v_fine))
+        lo = -hi
         pre = [Sweep(4, *((lo, hi) if k % 2 == 0 else (hi, lo)), self.v_pre, self.rate_hz, "measure",
                      self._fixed(inc, az), incidence=inc.index, tag=f"prescan:{k}")
                for k, az in enumerate(azimuths)]

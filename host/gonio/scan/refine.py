@@ -25,8 +25,7 @@ from scipy import ndimage
 from .. import sphere
 from ..geometry import detector_for_exit, theta_phi_deg
 from .plan import Plan, Sweep
-from .strategy import Incidence, Look, Strategy, transmission_azimuths_deg
-from .uniform import ELEVATION_LIMIT_DEG
+from .strategy import Incidence, Look, Strategy, max_elevation_deg, transmission_azimuths_deg
 
 AZIMUTH_LIMIT_DEG = 184.0   # the detector arm's software limits are +-185 deg, with run-up room
 
@@ -68,7 +67,8 @@ class Refine(Strategy):
         return tuple(f)
 
     def prescan(self, inc: Incidence) -> list[Sweep]:
-        lo, hi = -ELEVATION_LIMIT_DEG, ELEVATION_LIMIT_DEG
+        hi = max_elevation_deg(self.v_pre)
+        lo = -hi
         out = []
         for k, az in enumerate(transmission_azimuths_deg(inc.swivel_deg, self.spacing)):
             out.append(Sweep(4, *((lo, hi) if k % 2 == 0 else (hi, lo)), self.v_pre, self.rate_hz, "measure",
@@ -139,7 +139,8 @@ class Refine(Strategy):
         for b, (a0, a1, e0, e1) in enumerate(boxes):
             pad = spacing / 2
             a0, a1 = max(a0 - pad, -AZIMUTH_LIMIT_DEG + 5), min(a1 + pad, AZIMUTH_LIMIT_DEG - 5)
-            e0, e1 = max(e0 - pad, -ELEVATION_LIMIT_DEG), min(e1 + pad, ELEVATION_LIMIT_DEG)
+            reach = max_elevation_deg(self.v_fine)
+            e0, e1 = max(e0 - pad, -reach), min(e1 + pad, reach)
             if a1 - a0 < 0.05 or e1 - e0 < 0.05:
                 continue
             along, across = self._variation(look, f, (a0, a1, e0, e1))

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from .plan import Plan, Sweep
 
-DARK_POSITIONS = ((200.0, -20.0), (160.0, 25.0))  # (azimuth, elevation) away from the beam
+DARK_POSITIONS = ((-160.0, -20.0), (160.0, 25.0))  # (azimuth, elevation) away from the beam
 
 
 def dark_plan(rate_hz: int = 2000, seconds: float = 0.25, positions=DARK_POSITIONS) -> Plan:

@@ -45,6 +45,18 @@ class Strategy(abc.ABC):
         """Yields plans; each yield receives the Look after that plan ran."""
 
 
+# the reference build's detector elevation: software limits +-91 deg, 100 deg/s^2
+ELEVATION_LIMIT_DEG = 91.0
+ELEVATION_ACCEL_DEG_S2 = 100.0
+
+
+def max_elevation_deg(velocity_deg_s: float, limit_deg: float = ELEVATION_LIMIT_DEG,
+                      accel_deg_s2: float = ELEVATION_ACCEL_DEG_S2) -> float:
+    """The farthest a sweep at this speed may start or end, with its run-up inside the limits."""
+    run_up = velocity_deg_s**2 / (2 * accel_deg_s2) + velocity_deg_s / 200 + 0.05
+    return limit_deg - run_up
+
+
 def transmission_azimuths_deg(swivel_deg: float, spacing_deg: float, margin_deg: float = 0.0) -> np.ndarray:
     """Detector azimuths whose elevation sweeps cover the transmission hemisphere of a sample
     swivelled by swivel_deg: the lab half-space behind the sample, azimuth in

@@ -3,9 +3,8 @@ azimuths over the transmission hemisphere, serpentine, one plan."""
 from __future__ import annotations
 
 from .plan import Plan, Sweep
-from .strategy import Incidence, Strategy, transmission_azimuths_deg
+from .strategy import Incidence, Strategy, max_elevation_deg, transmission_azimuths_deg
 
-ELEVATION_LIMIT_DEG = 89.0  # the lab poles are grazing (theta_out = 90) for every swivel
 
 
 class Uniform(Strategy):
@@ -19,7 +18,8 @@ class Uniform(Strategy):
     def plan(self, inc: Incidence) -> Plan:
         sweeps = []
         for k, az in enumerate(transmission_azimuths_deg(inc.swivel_deg, self.spacing_deg)):
-            lo, hi = -ELEVATION_LIMIT_DEG, ELEVATION_LIMIT_DEG
+            hi = max_elevation_deg(self.velocity_deg_s)
+            lo = -hi
             start, end = (lo, hi) if k % 2 == 0 else (hi, lo)
             sweeps.append(Sweep(4, start, end, self.velocity_deg_s, self.rate_hz, "measure",
                                 ((1, inc.rotation_deg), (2, inc.swivel_deg), (3, float(az))),

@@ -1,9 +1,13 @@
 """Point location in a hemisphere triangulation: which measured triangle holds a direction.
 
-A visibility walk (Edelsbrunner): start in a triangle at the nearest vertex (k-d
-tree), step across the edge the query lies beyond, stop inside or at the boundary
-of the measured region.  On a Delaunay triangulation the walk terminates; from
-the nearest vertex it takes one to a few steps.  All queries walk together.
+A stochastic visibility walk (Devillers, Pion and Teillaud 2002): start in a triangle
+at the nearest vertex (k-d tree), step across one of the edges the query lies beyond
+-- the most negative one at first, a random one of them after a few steps -- and stop
+inside or at the boundary of the measured region.  The deterministic walk can cycle
+where the exact-point predicates disagree with the (jittered) triangulation, on the
+sliver triangles between sweeps far apart compared with their sample spacing; the
+stochastic choice ends with probability 1 on any triangulation.  The random stream
+is seeded, so results are reproducible.  All queries walk together.
 
 Because the measured region is spherically convex, a query beyond a boundary edge
 is outside it.  A query beyond the boundary by at most `boundary_tol_rad` (e.g. a
@@ -45,17 +49,22 @@ def locate_directions(tri: HemisphereTriangulation, local_queries,
     cur = np.where(cur < 0, 0, cur)
     active = np.arange(nq)
     verts = tri.vertices
-    max_steps = 64 + 4 * int(np.sqrt(len(tri.triangles)))
-    for _ in range(max_steps):
+    max_steps = 64 + 16 * int(np.sqrt(len(tri.triangles)))
+    rng = np.random.default_rng(0x5EED)
+    for step in range(max_steps):
         if len(active) == 0:
             break
         t = cur[active]
         qa = q[active]
         a, b, c = (verts[tri.triangles[t, k]] for k in range(3))
         s = np.stack([det3(qa, b, c), det3(a, qa, c), det3(a, b, qa)], axis=1)
+        scale = np.abs(det3(a, b, c))
         k = np.argmin(s, axis=1)
         smin = s[np.arange(len(t)), k]
-        scale = np.abs(det3(a, b, c))
+        if step >= 8:  # random among the edges the query is beyond: no cycles
+            beyond = s < -_INSIDE_REL_TOL * scale[:, None]
+            pick = rng.random(s.shape) * beyond
+            k = np.where(beyond.any(axis=1), np.argmax(pick, axis=1), k)
         inside = smin >= -_INSIDE_REL_TOL * scale
         if np.any(inside):
             ii = active[inside]

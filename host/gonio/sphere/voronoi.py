@@ -129,6 +129,20 @@ def _clip_rows(poly, count, rows, normals):
     return poly[:, :max(int(count.max()), 3)], count  # keep the padding at the widest polygon
 
 
+MAX_DIRECT_PLANES = 512
+
+
+def _clip_by_planes(poly, count, planes):
+    """Clips every polygon by the half-spaces x . n >= 0 of `planes` that any of its vertices violates."""
+    for n in planes:
+        valid = np.arange(poly.shape[1])[None, :] < count[:, None]
+        d = np.where(valid, poly @ n, 0.0).min(axis=1)
+        rows = np.flatnonzero(d < -1e-15)
+        if len(rows):
+            poly, count = _clip_rows(poly, count, rows, np.broadcast_to(n, (len(rows), 3)))
+    return poly, count
+
+
 def _clip_to_region(tri: HemisphereTriangulation, poly, count, owner):
     """Clip polygons of the cells of `owner` (already inside z >= 0) to the measured region.
 
@@ -147,6 +161,12 @@ def _clip_to_region(tri: HemisphereTriangulation, poly, count, owner):
     e1, e2 = e1[off_eq], e2[off_eq]
     nrm = np.cross(e1, e2)
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    # Edges on one great circle (a sweep is one) bound the same half-space: a rig's
+    # boundary of thousands of short edges is a few dozen planes, tested directly.
+    _, first = np.unique(np.round(nrm, 10), axis=0, return_index=True)  # rounded only to find repeats
+    planes = nrm[np.sort(first)]
+    if len(planes) <= MAX_DIRECT_PLANES:
+        return _clip_by_planes(poly, count, planes)
     mid = e1 + e2
     mid /= np.linalg.norm(mid, axis=1)[:, None]
     half = 0.5 * np.arccos(np.clip(np.einsum("ij,ij->i", e1, e2), -1.0, 1.0)).max()

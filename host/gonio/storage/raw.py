@@ -110,7 +110,7 @@ class RawRun:
 
     def attr(self, name, default=None):
         v = self.f.attrs.get(name, default)
-        if isinstance(v, str) and v[:1] in "[{":
+        if isinstance(v, str) and v.startswith(("[", "{")):
             return json.loads(v)
         return v
 
