@@ -182,7 +182,7 @@ def cmd_measure(args) -> int:
     if not spec.simulated and args.seed is not None:
         raise UsageError("--seed is for the simulator (--bus sim); a real rig has no seed")
     _banner(console, spec)
-    opts = MeasureOptions(args.sample, thetas, args.phi_in, args.rate, args.notes or "")
+    opts = MeasureOptions(args.sample, thetas, args.phi_in, args.rate or 2000, args.notes or "")
     with Device(spec) as dev:
         with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("rig time ETA"),
                       TimeRemainingColumn(), console=console, disable=args.json) as progress:
@@ -255,7 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--strategy", default="uniform", help="uniform, adaptive (the 1995 scheme) or refine")
         p.add_argument("--theta-in", required=True, help="incidence angles in degrees, e.g. 0,30,60")
         p.add_argument("--phi-in", type=float, default=0.0, help="incidence azimuth in degrees (default 0)")
-        p.add_argument("--rate", type=int, default=2000, help="samples per second (default 2000)")
+        p.add_argument("--rate", type=int, help="samples per second (default: the strategy's own)")
         p.add_argument("--spacing", type=float, help="sweep spacing in degrees (uniform)")
 
     p = common(sub.add_parser("plan", help="print and cost a plan without a rig"), bus=False)

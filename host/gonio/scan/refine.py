@@ -61,19 +61,13 @@ class Refine(Strategy):
         return {"prescan_spacing_deg": self.spacing, "target": self.target, "min_spacing_deg": self.min_spacing,
                 "max_passes": self.max_passes, "cell_deg": self.cell, "rate_hz": self.rate_hz}
 
-    def _fixed(self, inc: Incidence, **axes):
-        f = [(1, inc.rotation_deg), (2, inc.swivel_deg)]
-        f += [(a, float(v)) for a, v in sorted(axes.items())]
-        return tuple(f)
-
     def prescan(self, inc: Incidence) -> list[Sweep]:
         hi = max_elevation_deg(self.v_pre)
         lo = -hi
         out = []
         for k, az in enumerate(transmission_azimuths_deg(inc.swivel_deg, self.spacing)):
             out.append(Sweep(4, *((lo, hi) if k % 2 == 0 else (hi, lo)), self.v_pre, self.rate_hz, "measure",
-                             self._fixed(inc, **{"3": az}) if False else ((1, inc.rotation_deg), (2, inc.swivel_deg),
-                                                                           (3, float(az))),
+                             ((1, inc.rotation_deg), (2, inc.swivel_deg), (3, float(az))),
                              incidence=inc.index, tag=f"prescan:{k}"))
         # the cross through the straight-through direction (-x_in): alpha 180, epsilon 0
         w = self.spacing
@@ -106,11 +100,6 @@ class Refine(Strategy):
                           (lo[1] + e0) * self.cell, (hi[1] + e0) * self.cell))
         return boxes
 
-    @staticmethod
-    def _spacing_in(values: np.ndarray, lo: float, hi: float, default: float) -> float:
-        v = np.unique(np.round(values[(values >= lo) & (values <= hi)], 4))
-        return float(np.median(np.diff(v))) if len(v) > 1 else default
-
     def _variation(self, look: Look, f: np.ndarray, box) -> tuple[float, float]:
         """RMS change of the integrand along the elevation sweeps and across them, per degree."""
         a0, a1, e0, e1 = box
@@ -134,8 +123,31 @@ class Refine(Strategy):
         rms = lambda parts: float(np.sqrt(np.mean(np.concatenate(parts) ** 2))) if parts else 0.0  # noqa: E731
         return rms(along), rms(across)
 
+    @staticmethod
+    def _sweep_lines(look: Look, box):
+        """(azimuths of the elevation sweeps, elevations of the azimuth sweeps) crossing a box."""
+        a0, a1, e0, e1 = box
+        in_box = (look.azimuth_deg >= a0) & (look.azimuth_deg <= a1) & (look.elevation_deg >= e0) & \
+            (look.elevation_deg <= e1)
+        az_lines, el_lines = [], []
+        for k in np.unique(look.sweep[in_box]):
+            m = look.sweep == k
+            if np.ptp(look.elevation_deg[m]) >= np.ptp(look.azimuth_deg[m]):
+                az_lines.append(float(np.median(look.azimuth_deg[m])))
+            else:
+                el_lines.append(float(np.median(look.elevation_deg[m])))
+        return np.unique(np.round(az_lines, 4)), np.unique(np.round(el_lines, 4))
+
+    def _between(self, present: np.ndarray, lo: float, hi: float, spacing: float) -> np.ndarray:
+        """New lines halving the gaps between the present ones (and the box's ends) in [lo, hi]."""
+        cuts = np.unique(np.concatenate([[lo], present[(present > lo) & (present < hi)], [hi]]))
+        mids = (cuts[:-1] + cuts[1:]) / 2
+        gaps = np.diff(cuts)
+        return mids[gaps >= 2 * self.min_spacing]
+
     def refinement(self, inc: Incidence, look: Look, f: np.ndarray, boxes, spacing: float) -> list[Sweep]:
         sweeps = []
+        rot_sw = ((1, inc.rotation_deg), (2, inc.swivel_deg))
         for b, (a0, a1, e0, e1) in enumerate(boxes):
             pad = spacing / 2
             a0, a1 = max(a0 - pad, -AZIMUTH_LIMIT_DEG + 5), min(a1 + pad, AZIMUTH_LIMIT_DEG - 5)
@@ -143,29 +155,18 @@ class Refine(Strategy):
             e0, e1 = max(e0 - pad, -reach), min(e1 + pad, reach)
             if a1 - a0 < 0.05 or e1 - e0 < 0.05:
                 continue
+            az_lines, el_lines = self._sweep_lines(look, (a0, a1, e0, e1))
             along, across = self._variation(look, f, (a0, a1, e0, e1))
-            if across > along:  # azimuth sweeps at elevations between the present ones
-                h = max(self._spacing_in(look.elevation_deg[np.ptp(look.elevation_deg) >= 0], e0, e1, spacing) / 2
-                        if False else spacing / 2, self.min_spacing)
-                n = max(1, int(np.ceil((e1 - e0) / h)))
-                for j in range(n):
-                    el = e0 + (j + 0.5) * (e1 - e0) / n
+            if across > along:  # the integrand changes across the elevation sweeps: sweep the azimuth
+                for j, el in enumerate(self._between(el_lines, e0, e1, spacing)):
                     start, end = (a0, a1) if j % 2 == 0 else (a1, a0)
                     sweeps.append(Sweep(3, start, end, self.v_fine, self.fine_rate_hz, "measure",
-                                        ((1, inc.rotation_deg), (2, inc.swivel_deg), (4, float(el))),
-                                        incidence=inc.index, tag=f"refine:az:{b}:{j}"))
-            else:  # elevation sweeps at the midpoints between the present azimuths
-                present = np.unique(np.round(look.azimuth_deg[(look.azimuth_deg >= a0) & (look.azimuth_deg <= a1)], 4))
-                if len(present) >= 2:
-                    mids = (present[:-1] + present[1:]) / 2
-                    mids = mids[np.diff(present) >= 2 * self.min_spacing]
-                else:
-                    mids = np.arange(a0 + spacing / 4, a1, spacing / 2)
-                for j, az in enumerate(mids):
+                                        rot_sw + ((4, float(el)),), incidence=inc.index, tag=f"refine:az:{b}:{j}"))
+            else:  # elevation sweeps halving the azimuth gaps
+                for j, az in enumerate(self._between(az_lines, a0, a1, spacing)):
                     start, end = (e0, e1) if j % 2 == 0 else (e1, e0)
                     sweeps.append(Sweep(4, start, end, self.v_fine, self.fine_rate_hz, "measure",
-                                        ((1, inc.rotation_deg), (2, inc.swivel_deg), (3, float(az))),
-                                        incidence=inc.index, tag=f"refine:el:{b}:{j}"))
+                                        rot_sw + ((3, float(az)),), incidence=inc.index, tag=f"refine:el:{b}:{j}"))
         return sweeps
 
     def plans(self, inc: Incidence):

@@ -2,20 +2,24 @@
 from __future__ import annotations
 
 from .adaptive1995 import Adaptive1995
+from .refine import Refine
 from .uniform import Uniform
 
-_STRATEGIES = {"uniform": Uniform, "adaptive": Adaptive1995}
+_STRATEGIES = {"uniform": Uniform, "adaptive": Adaptive1995, "refine": Refine}
 
 
 def register(name: str, cls) -> None:
     _STRATEGIES[name] = cls
 
 
-def make_strategy(name: str, rate_hz: int = 2000, spacing_deg: float | None = None):
+def make_strategy(name: str, rate_hz: int | None = None, spacing_deg: float | None = None):
+    """A strategy with its own defaults, unless rate or spacing are given."""
     if name not in _STRATEGIES:
         raise ValueError(f"unknown strategy {name!r}; expected one of {', '.join(sorted(_STRATEGIES))}")
     cls = _STRATEGIES[name]
-    kw = {"rate_hz": rate_hz}
+    kw = {}
+    if rate_hz is not None:
+        kw["rate_hz"] = rate_hz
     if spacing_deg is not None:
         kw["spacing_deg"] = spacing_deg
     return cls(**kw)

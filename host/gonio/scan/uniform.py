@@ -10,7 +10,7 @@ from .strategy import Incidence, Strategy, max_elevation_deg, transmission_azimu
 class Uniform(Strategy):
     name = "uniform"
 
-    def __init__(self, spacing_deg: float = 2.0, velocity_deg_s: float = 20.0, rate_hz: int = 2000):
+    def __init__(self, spacing_deg: float = 2.0, velocity_deg_s: float = 20.0, rate_hz: int = 500):
         if not 0.05 <= spacing_deg <= 30.0:
             raise ValueError(f"uniform spacing {spacing_deg} deg: expected 0.05..30")
         self.spacing_deg, self.velocity_deg_s, self.rate_hz = spacing_deg, velocity_deg_s, rate_hz
