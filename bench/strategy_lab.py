@@ -219,15 +219,28 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-brtf", action="store_true", help="skip the BRTF error (the test set's truth is slow once)")
     p.add_argument("--verbose", "-v", action="store_true", help="print every plan")
+    p.add_argument("--trace", action="store_true", help="tau_dh after every plan (and the strategy's estimates)")
     a = p.parse_args(argv)
     params = dict(kv.split("=", 1) for kv in a.param)
     strategy = make(a.strategy, {k: _value(v) for k, v in params.items()})
     t0 = time.process_time()
     run = run_strategy(strategy, a.sample, a.theta_in, a.phi_in, a.seed)
     t_run = time.process_time() - t0
+    history = getattr(strategy, "history", [[]])[-1] if getattr(strategy, "history", None) else []
+    look = run.look
     for k, (plan, t, n) in enumerate(zip(run.plans, run.rig_time_s, run.points)):
-        tags = sorted({s.tag.rsplit(":", 1)[0] for s in plan.sweeps})
-        print(f"plan {k}: {len(plan.sweeps):3d} sweeps, {t:7.1f} s rig, {n:7d} points so far  {' '.join(tags)}")
+        tags = sorted({s.tag.split(":", 1)[0] for s in plan.sweeps})
+        extra = ""
+        if a.trace:
+            m = look.sweep < sum(len(p.sweeps) for p in run.plans[:k + 1])
+            part = Look(look.azimuth_deg[m], look.elevation_deg[m], look.x_out[m], look.brtf[m], look.sigma[m],
+                        look.sweep[m])
+            sc = score_look(part, a.sample, a.theta_in, a.phi_in, brtf=False)
+            extra = f"  cum {sum(run.rig_time_s[:k + 1]):7.1f} s  tau error {100 * sc.tau_rel_error:+8.3f} %"
+            if k < len(history):
+                h = history[k]
+                extra += f"  (estimate: tau {100 * h['err_tau']:.3f} %, brtf {100 * h['err_brtf']:.2f} %)"
+        print(f"plan {k}: {len(plan.sweeps):3d} sweeps, {t:7.1f} s rig, {n:7d} points so far  {' '.join(tags)}{extra}")
         if a.verbose:
             print(plan.describe())
     sc = score_look(run.look, a.sample, a.theta_in, a.phi_in, brtf=not a.no_brtf)
