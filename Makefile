@@ -60,7 +60,7 @@ test: deps venv check-docs firmware-tests sil firmware pytest fuzz
 
 # --- main job ---------------------------------------------------------------------------
 demo: sil
-	$(PY) -m gonio.demo_session
+	$(PY) -m gonio.demo
 
 docs: venv
 	$(PY) protocol/gen_od.py docs docs/protocol.md

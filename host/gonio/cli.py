@@ -6,6 +6,12 @@
     gonio measure  --sample NAME --theta-in 0,30,60 --strategy S -o run.h5
     gonio reduce   run.h5 -o brtf.h5
     gonio integrate FILE... [--json]              tau_dh +- sigma per incidence
+    gonio fit      FILE --model cosgauss -o fit.json
+    gonio export   FILE --format F -o OUT [--fit fit.json]
+    gonio plot     FILE [--fit fit.json] -o DIR
+
+FILE is a reduced file, a raw file (reduced on the way) or pab-opto files from another
+goniophotometer.
 
 Every command takes --json for machine-readable output.  The bus: --bus, else
 $GONIO_BUS, else a config file, else the simulator (with a banner saying so).
@@ -232,6 +238,78 @@ def cmd_integrate(args) -> int:
     return 0
 
 
+def load_reduced(paths: list[str]):
+    """A ReducedRun from a reduced file, a raw file (reduced now) or pab-opto files."""
+    from .storage.raw import FORMAT as RAW_FORMAT
+    from .storage.reduced import is_reduced_file, read_reduced
+    if len(paths) == 1 and is_reduced_file(paths[0]):
+        return read_reduced(paths[0])
+    if len(paths) == 1:
+        try:
+            import h5py
+            with h5py.File(paths[0], "r") as f:
+                fmt = f.attrs.get("format")
+        except OSError:
+            fmt = None
+        if fmt == RAW_FORMAT:
+            from .reduce.pipeline import reduce_run
+            return reduce_run(paths[0])[0]
+    from .export.pabopto import read_pabopto
+    return read_pabopto(paths)
+
+
+def cmd_fit(args) -> int:
+    from .fit.run_fit import fit_run
+    run = load_reduced(args.files)
+    rf = fit_run(run, args.model, reflection_model=args.reflection_model)
+    rf.write_json(args.output)
+    d = rf.to_dict() if hasattr(rf, "to_dict") else {}
+    summary = d.get("summary", d)
+    _emit(args, {"fit_file": args.output, "summary": summary},
+          f"fit of {len(run.incidences)} incidences with {args.model} written to {args.output}")
+    return 0
+
+
+def cmd_export(args) -> int:
+    from .export.formats import NEEDS_MODEL, write_export
+    run = None
+    model = args.fit
+    if args.format in NEEDS_MODEL and model is None:
+        raise UsageError(f"--format {args.format} is written from a fitted model: give --fit fit.json "
+                         f"(make one with `gonio fit FILE --model cosgauss -o fit.json`)")
+    if args.format not in NEEDS_MODEL:
+        run = load_reduced(args.files)
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    options = {}
+    if args.theta_in is not None:
+        options["theta_in_deg"] = args.theta_in
+    res = write_export(args.format, args.output, model=model, run=run, **options)
+    _emit(args, res, f"{args.format} written to {args.output}")
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from .plot import save_all
+    from .plot.inplane import save_in_plane
+    from .plot.mountain import save_mountain
+    run = load_reduced(args.files)
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.fit:
+        from .fit.run_fit import RunFit, read_fit_json
+        model, fits, meta = read_fit_json(args.fit)
+        written = save_all(out, run, RunFit(run.sample_name, fits, [], model, {}, [], {}))
+    else:  # the measured points alone
+        written = []
+        for inc in run.incidences:
+            tag = f"theta{inc.theta_in_deg:05.1f}_phi{inc.phi_in_deg:05.1f}"
+            written.append(save_mountain(out / f"mountain_transmission_{tag}.png", inc=inc, side="transmission",
+                                         title=f"{run.sample_name}: theta_in {inc.theta_in_deg:g} deg"))
+            written.append(save_in_plane(out / f"inplane_{tag}.png", inc))
+    _emit(args, {"plots": [str(p) for p in written]}, "\n".join(str(p) for p in written))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="gonio", description=__doc__.splitlines()[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
@@ -276,6 +354,24 @@ def build_parser() -> argparse.ArgumentParser:
     p = common(sub.add_parser("integrate", help="tau_dh +- sigma of reduced or pab-opto files"), bus=False)
     p.add_argument("files", nargs="+")
     p.set_defaults(fn=cmd_integrate)
+    p = common(sub.add_parser("fit", help="fit a model per incidence and against theta_in (two-stage)"), bus=False)
+    p.add_argument("files", nargs="+", help="reduced file, raw file, or pab-opto files")
+    p.add_argument("--model", default="cosgauss", help="cosgauss, trans, lambert, ... (gonio.models)")
+    p.add_argument("--reflection-model", help="a model for the reflection hemisphere too")
+    p.add_argument("-o", "--output", required=True, help="fit.json to write")
+    p.set_defaults(fn=cmd_fit)
+    p = common(sub.add_parser("export", help="files that Radiance and WINDOW read"), bus=False)
+    p.add_argument("files", nargs="*", help="reduced file (for pabopto, csv)")
+    p.add_argument("--format", required=True, help="radiance-cal, klems-xml, tensor-tree, pabopto, csv, directions")
+    p.add_argument("--fit", help="fit.json (for radiance-cal, klems-xml, tensor-tree, directions)")
+    p.add_argument("--theta-in", type=float, help="incidence for `directions`")
+    p.add_argument("-o", "--output", required=True)
+    p.set_defaults(fn=cmd_export)
+    p = common(sub.add_parser("plot", help="mountain views, in-plane cuts, parameters, residuals (PNG)"), bus=False)
+    p.add_argument("files", nargs="+")
+    p.add_argument("--fit", help="fit.json to draw with the data")
+    p.add_argument("-o", "--output", required=True, help="directory for the PNG files")
+    p.set_defaults(fn=cmd_plot)
     return ap
 
 
