@@ -178,7 +178,9 @@ void acq_on_conversion(uint32_t t_us, int32_t det, int32_t ref)
         flags |= SAMPLE_SATURATED_MASK;
     if (mag(ref) >= sat)
         flags |= SAMPLE_REFERENCE_SATURATED_MASK;
-    if ((uint32_t)(t_us - s.switch_t) <= g_od.gain_settling_time[s.stage])
+    /* the conversion averages over the period before t: it is settling if that window
+     * overlaps the settling time after the switch (the first one after a switch always does) */
+    if ((uint32_t)(t_us - s.switch_t) < g_od.gain_settling_time[s.stage] + g_od.acquisition.conversion_period)
         flags |= SAMPLE_SETTLING_MASK;
     if (!g_od.shutter.state)
         flags |= SAMPLE_SHUTTER_CLOSED_MASK;
