@@ -54,6 +54,7 @@ class PhysicalPlant(Plant):
         self.lamp = Lamp(seed, ideal, lamp_drift_pct, arc_jump_interval_s, arc_jump_pct, flicker_pct)
         self.optics = Optics(sample, self.geometry, self.beam_nominal,
                              self.beam_current_a * self.beam_nominal.detector_solid_angle_sr)
+        self._lamp_on = True                # a lamp failure puts it out (faults: lamp_failure)
         self._sample_optics = self.optics   # what the holder holds when the sample is in
         self._empty_optics: Optics | None = None
         self._beam = self.beam_nominal
@@ -95,6 +96,18 @@ class PhysicalPlant(Plant):
     def attach(self, rig) -> None:
         super().attach(rig)
         self._rig = rig
+
+    # -- faults (gonio_sim.faults) -----------------------------------------------------------
+    def inject(self, kind: str) -> None:
+        """lamp_failure: the arc goes out (no light on either detector); lamp_restore: it strikes again."""
+        if kind == "lamp_failure":
+            self._lamp_on = False
+            self._rig.set_inputs(lamp_ready=False)
+        elif kind == "lamp_restore":
+            self._lamp_on = True
+            self._rig.set_inputs(lamp_ready=True)
+        else:
+            raise ValueError(f"the physical plant has no fault {kind!r}")
 
     # -- the operator's hands (gonio_sim.rig.Operator) --------------------------------------
     def remove_sample(self) -> None:
@@ -156,6 +169,8 @@ class PhysicalPlant(Plant):
             zi = 0
         self._zi = zi + 7
         power = (1.0 + self.lamp.drift(t_us)) * self._level * (1.0 + self.lamp.flicker * z[zi])
+        if not self._lamp_on:
+            power = 0.0
         beam_on = transmission * power
         optical = self.optics.current(steps) * beam_on if beam_on > 0.0 else 0.0
         i_det = optical + self.dark_a + self.pickup_a * math.sin(steps[3] * self._el_rad_per_step)

@@ -107,3 +107,21 @@ def test_unknown_fault_is_refused_with_the_accepted_kinds(rig):
         net.bus.rig.schedule_fault("meteor")
     with pytest.raises(ValueError, match="takes parameters"):
         net.bus.rig.schedule_fault("stall", axis=2)
+
+
+def test_lamp_failure_darkens_both_channels_and_drops_lamp_ready():
+    from ..support import make_rig
+    net, node, frames = make_rig(sample="empty", seed=1)
+    try:
+        rig = net.bus.rig
+        assert node.sdo[0x2131][2].raw == 1
+        rig.schedule_fault("lamp_failure")
+        rig.run_while_busy()
+        assert node.sdo[0x2131][2].raw == 0, "lamp-ready input still up"
+        det, ref = rig.plant.convert(rig.now_us + 500, (0, 0, 144000, 0), 0, True)
+        assert abs(ref) < 2000, f"reference channel still lit: {ref} counts"
+        rig.schedule_fault("lamp_restore")
+        rig.run_while_busy()
+        assert node.sdo[0x2131][2].raw == 1
+    finally:
+        net.disconnect()
