@@ -174,3 +174,15 @@ def home_pdo(node, watcher: StatuswordWatcher, n: int, method: int = 19, timeout
                 raise AssertionError(f"axis {n}: homing attained never seen in TPDO 3")
     node.sdo[axis_index(n, 0x6060)].raw = 1  # bit 4 stays up until the next command drops it
     return node.sdo[axis_index(n, 0x6064)].raw
+
+
+def start_stream(net, node, axis: int = 4):
+    """The node started and `axis` enabled and homed, with a SweepWatcher on the stream."""
+    from gonio.stream import StreamLayout
+    layout = StreamLayout.from_files(NODE)
+    watcher = SweepWatcher(layout.cob_ids)
+    net.notifier.add_listener(watcher)
+    node.nmt.state = "OPERATIONAL"
+    enable(node, axis)
+    home(node, axis)
+    return layout, watcher

@@ -49,6 +49,14 @@ static void send(const uint8_t d[8])
     can_tx_send(&f);
 }
 
+static void put_u32(uint8_t *d, uint32_t v)
+{
+    d[0] = (uint8_t)v;
+    d[1] = (uint8_t)(v >> 8);
+    d[2] = (uint8_t)(v >> 16);
+    d[3] = (uint8_t)(v >> 24);
+}
+
 static void put_mux(uint8_t *d, uint16_t index, uint8_t sub)
 {
     d[1] = (uint8_t)index;
@@ -60,10 +68,7 @@ static void abort_transfer(uint16_t index, uint8_t sub, uint32_t code)
 {
     uint8_t d[8] = {0x80};
     put_mux(d, index, sub);
-    d[4] = (uint8_t)code;
-    d[5] = (uint8_t)(code >> 8);
-    d[6] = (uint8_t)(code >> 16);
-    d[7] = (uint8_t)(code >> 24);
+    put_u32(&d[4], code);
     send(d);
     s.st = ST_IDLE;
 }
@@ -182,10 +187,7 @@ static void upload_initiate(const uint8_t *d)
         return;
     }
     r[0] = 0x41;
-    r[4] = (uint8_t)s.view.len;
-    r[5] = (uint8_t)(s.view.len >> 8);
-    r[6] = (uint8_t)(s.view.len >> 16);
-    r[7] = (uint8_t)(s.view.len >> 24);
+    put_u32(&r[4], s.view.len);
     send(r);
     s.pos = 0;
     s.toggle = 0;
@@ -231,10 +233,7 @@ static void block_upload(const uint8_t *d)
         s.blksize = d[4];
         uint8_t r[8] = {0xC6}; /* scs 6, server CRC support, size indicated, ss 0 */
         put_mux(r, s.index, s.sub);
-        r[4] = (uint8_t)s.view.len;
-        r[5] = (uint8_t)(s.view.len >> 8);
-        r[6] = (uint8_t)(s.view.len >> 16);
-        r[7] = (uint8_t)(s.view.len >> 24);
+        put_u32(&r[4], s.view.len);
         send(r);
         s.pos = 0;
         s.block_start = 0;

@@ -128,6 +128,19 @@ static bool within_braking_distance(int64_t d_q32, uint64_t v, uint64_t dec)
     return sum_hi < v2_hi || (sum_hi == v2_hi && p_lo <= v2_lo);
 }
 
+/* One tick's acceleration or deceleration toward the commanded speed, never past it. */
+static void approach_commanded_speed(ramp_t *r)
+{
+    if (r->v < r->v_cmd) {
+        r->v += r->acc;
+        if (r->v > r->v_cmd)
+            r->v = r->v_cmd;
+    } else if (r->v > r->v_cmd) {
+        uint64_t v = slower(r->v, r->dec);
+        r->v = v > r->v_cmd ? v : r->v_cmd;
+    }
+}
+
 /* Speed for the next tick of a position move. */
 static void position_speed(ramp_t *r)
 {
@@ -147,13 +160,8 @@ static void position_speed(ramp_t *r)
     if (within_braking_distance(d, r->v, r->dec)) {
         uint64_t v = slower(r->v, r->dec);
         r->v = v > floor ? v : floor;
-    } else if (r->v < r->v_cmd) {
-        r->v += r->acc;
-        if (r->v > r->v_cmd)
-            r->v = r->v_cmd;
-    } else if (r->v > r->v_cmd) {
-        uint64_t v = slower(r->v, r->dec);
-        r->v = v > r->v_cmd ? v : r->v_cmd;
+    } else {
+        approach_commanded_speed(r);
     }
     if (r->v == 0)
         r->v = floor ? floor : 1;
@@ -164,16 +172,10 @@ static void velocity_speed(ramp_t *r)
     if (r->v == 0)
         r->dir = r->want_dir;
     bool at_end = (r->dir > 0 && r->p >= TRAVEL_Q32) || (r->dir < 0 && r->p <= -TRAVEL_Q32);
-    if (at_end || r->dir != r->want_dir) {
+    if (at_end || r->dir != r->want_dir)
         r->v = slower(r->v, r->dec);
-    } else if (r->v < r->v_cmd) {
-        r->v += r->acc;
-        if (r->v > r->v_cmd)
-            r->v = r->v_cmd;
-    } else if (r->v > r->v_cmd) {
-        uint64_t v = slower(r->v, r->dec);
-        r->v = v > r->v_cmd ? v : r->v_cmd;
-    }
+    else
+        approach_commanded_speed(r);
 }
 
 int ramp_tick(ramp_t *r)

@@ -20,7 +20,7 @@ from .geometry import axes_for_incidence
 from .reduce.dark import dark_from_sweeps
 from .reduce.electronics import Electronics
 from .reduce.pipeline import Calibration, quick_look
-from .reduce.reference import beam_center, reference_from_raster
+from .reduce.reference import beam_center
 from .reduce.samples import sweep_samples
 from .scan.plan import Plan
 from .scan.standard import dark_plan, lag_calibration_plan, reference_finder_plan, reference_plan

@@ -2,7 +2,6 @@
 what it claims is refused by name."""
 import json
 
-import h5py
 import numpy as np
 import pytest
 

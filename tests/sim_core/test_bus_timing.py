@@ -2,11 +2,7 @@
 count with stuffing, arbitration by identifier, and the bus load they imply."""
 import random
 
-import can
-
-from gonio.stream import StreamLayout
-
-from ..support import NODE, SweepWatcher, enable, home, sweep, sync
+from ..support import start_stream, sweep, sync
 
 
 def reference_frame_bits(can_id: int, data: bytes) -> int:
@@ -45,12 +41,7 @@ def test_frame_bits_match_an_independent_stuffing_implementation(rig):
 
 def test_back_to_back_stream_frames_are_spaced_by_their_own_length(rig):
     net, node, frames = rig
-    layout = StreamLayout.from_files(NODE)
-    watcher = SweepWatcher(layout.cob_ids)
-    net.notifier.add_listener(watcher)
-    node.nmt.state = "OPERATIONAL"
-    enable(node, 4)
-    home(node, 4)
+    layout, watcher = start_stream(net, node)
     assert sweep(node, watcher, 4, -8000, 8000, 24000, rate=8000) == 5  # 8000 samples/s saturates the bus
     sync(node)
     sil = net.bus.rig.sil
@@ -62,15 +53,12 @@ def test_back_to_back_stream_frames_are_spaced_by_their_own_length(rig):
     assert all(dt == bits for dt, bits in back_to_back), "a frame took other than its bit count in us"
 
 
-def test_a_lower_identifier_wins_arbitration_over_the_stream(rig):
+def test_the_heartbeat_gets_through_a_saturated_stream(rig):
     net, node, frames = rig
-    layout = StreamLayout.from_files(NODE)
-    watcher = SweepWatcher(layout.cob_ids)
-    net.notifier.add_listener(watcher)
-    node.nmt.state = "OPERATIONAL"
-    enable(node, 4)
-    home(node, 4)
-    node.sdo[0x1017].raw = 50  # heartbeat 0x710 loses to the stream ids 0x190/0x290? no: it is higher
+    layout, watcher = start_stream(net, node)
+    # the heartbeat (0x710) loses every arbitration against the stream (0x190, 0x290), but
+    # the firmware queues service frames before the stream, so it gets the next mailbox
+    node.sdo[0x1017].raw = 50
     assert sweep(node, watcher, 4, -8000, 8000, 24000, rate=8000) == 5
     sync(node)
     beats = frames.by_id(0x710)
@@ -79,12 +67,7 @@ def test_a_lower_identifier_wins_arbitration_over_the_stream(rig):
 
 def test_bus_load_at_2000_samples_per_second_is_about_half(rig):
     net, node, frames = rig
-    layout = StreamLayout.from_files(NODE)
-    watcher = SweepWatcher(layout.cob_ids)
-    net.notifier.add_listener(watcher)
-    node.nmt.state = "OPERATIONAL"
-    enable(node, 4)
-    home(node, 4)
+    layout, watcher = start_stream(net, node)
     rig_ = net.bus.rig
     before = rig_.bus_report()
     t0 = rig_.now_us

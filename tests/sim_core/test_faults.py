@@ -2,9 +2,9 @@
 firmware reacts as the protocol says."""
 import pytest
 
-from gonio.stream import StreamLayout, decode
+from gonio.stream import decode
 
-from ..support import NODE, SweepWatcher, enable, home, sweep, sync
+from ..support import NODE, enable, home, start_stream, sweep, sync
 
 
 def emcy_codes(frames):
@@ -14,12 +14,7 @@ def emcy_codes(frames):
 @pytest.fixture
 def streaming(rig):
     net, node, frames = rig
-    layout = StreamLayout.from_files(NODE)
-    watcher = SweepWatcher(layout.cob_ids)
-    net.notifier.add_listener(watcher)
-    node.nmt.state = "OPERATIONAL"
-    enable(node, 4)
-    home(node, 4)
+    layout, watcher = start_stream(net, node)
     return net, node, frames, layout, watcher
 
 

@@ -12,7 +12,6 @@ import json
 from pathlib import Path
 
 import h5py
-import numpy as np
 
 from ..reduced import IncidenceBRTF, ReducedRun, TauBudget
 
