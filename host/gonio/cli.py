@@ -199,10 +199,10 @@ def cmd_measure(args) -> int:
 
 
 def cmd_reduce(args) -> int:
-    from .reduce.pipeline import reduce_run
+    from .reduce.pipeline import grid_of, reduce_run
     from .storage.reduced import write_reduced
     run, cal = reduce_run(args.raw)
-    write_reduced(args.output, run, cal.summary())
+    write_reduced(args.output, run, cal.summary(), grids={k: grid_of(inc) for k, inc in enumerate(run.incidences)})
     rows = []
     for inc in run.incidences:
         t = inc.tau

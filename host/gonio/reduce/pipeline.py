@@ -131,6 +131,18 @@ def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) ->
                                       rel_sigma_lamp_reference=cal.lamp_rel_uncertainty)
 
 
+GRID_THETA_DEG = np.arange(0.0, 180.0 + 1e-9, 1.0)
+GRID_PHI_DEG = np.arange(0.0, 360.0, 2.0)
+
+
+def grid_of(inc: IncidenceBRTF, max_edge_deg: float = 12.0):
+    """The BRTF on the regular 1 x 2 deg (theta, phi) grid of the reduced file, with the
+    nodes the data support (no triangle longer than max_edge_deg is interpolated across)."""
+    g = sphere.resample_to_grid(inc.theta_out_deg, inc.phi_out_deg, inc.brtf, GRID_THETA_DEG, GRID_PHI_DEG,
+                                sigma=inc.sigma, max_edge_deg=max_edge_deg)
+    return g.theta_deg, g.phi_deg, np.ma.filled(g.values, 0.0), g.supported
+
+
 def reduce_run(path) -> tuple[ReducedRun, Calibration]:
     with RawRun(path) as run:
         cal = calibrate(run)
