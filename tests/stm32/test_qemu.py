@@ -216,6 +216,9 @@ def session(board):
                 sleep_after_open=0)
     try:
         node = canopen.RemoteNode(NODE, str(EDS))
+        # an emulated board runs as fast as the host lets QEMU run: on a loaded machine an
+        # answer can take longer than canopen's 0.3 s default, which says nothing of the firmware
+        node.sdo.RESPONSE_TIMEOUT = 3.0
         net.add_node(node)
         yield net, node, rec
     finally:
