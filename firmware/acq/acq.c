@@ -178,7 +178,9 @@ void acq_on_conversion(uint32_t t_us, int32_t det, int32_t ref)
         flags |= SAMPLE_SATURATED_MASK;
     if (mag(ref) >= sat)
         flags |= SAMPLE_REFERENCE_SATURATED_MASK;
-    if ((uint32_t)(t_us - s.switch_t) <= g_od.gain_settling_time[s.stage])
+    /* a conversion averages its input over the period before t_us: it is settled only
+     * when that whole window starts after the settling time */
+    if ((uint32_t)(t_us - s.switch_t) < g_od.gain_settling_time[s.stage] + g_od.acquisition.conversion_period)
         flags |= SAMPLE_SETTLING_MASK;
     if (!g_od.shutter.state)
         flags |= SAMPLE_SHUTTER_CLOSED_MASK;
