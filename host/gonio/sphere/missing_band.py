@@ -22,7 +22,11 @@ beyond the edge is modelled from the linear interpolant of the boundary triangle
 
 sigma_missing = |M1 - M0|.  It is zero for a BRTF that is flat at the edge (a
 Lambertian: M0 is then exact), about the error of M0 for cos^n lobes, and still
-of the right size for a lobe peaking right at the edge.  A lobe that peaks inside
+of the right size for a lobe peaking right at the edge.  Near grazing a measured
+BRTF is I / (|cos| Sigma), so dark noise and the aperture average (the detector sees
+across the equator) are amplified by 1 / cos(alpha); but both models weigh the edge
+values by cos^2(alpha_b) and the trend by the band's width, so M0 and M1 stay within
+a few times the integrand f cos at the edge times the band's projected solid angle.  A lobe that peaks inside
 the unmeasured band is beyond any extrapolation; `coverage` and the edge angles
 say how much was not measured.
 
@@ -90,6 +94,12 @@ def _band(tri, p1, p2, phi1, dphi):
     edge = np.repeat(edge, len(_GL_X))
     nrm = np.cross(p1[edge], p2[edge])
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    # An edge running backward in azimuth (the boundary folds, dphi < 0; its negative
+    # weights cancel the overlap) has n_z < 0: the intersection with the half-meridian
+    # is still the root with sin(alpha) > 0.  Taking the other root put the boundary
+    # point at alpha ~ -91 deg, the secant's inner point on the pole -- on the
+    # straight-through peak of a clear sample -- and M1 at 1e4..1e5.
+    nrm *= np.where(nrm[:, 2] < 0.0, -1.0, 1.0)[:, None]
     amp = nrm[:, 0] * np.cos(phi) + nrm[:, 1] * np.sin(phi)
     # The edge's great circle n.x = 0 meets the meridian phi where tan(alpha) = -n_z / A.
     alpha_b = np.arctan2(nrm[:, 2], -amp)
