@@ -11,6 +11,7 @@ from __future__ import annotations
 import configparser
 import dataclasses
 import hashlib
+import math
 import struct
 import threading
 import time
@@ -35,6 +36,16 @@ for _n in range(4):
     EMCY_NAMES[0xFF10 + _n] = f"limit switch of axis {_n + 1}"
     EMCY_NAMES[0xFF20 + _n] = f"homing of axis {_n + 1} failed"
 FATAL_EMCY = {0x8130, 0x9000} | {0xFF10 + n for n in range(4)} | {0xFF20 + n for n in range(4)}
+
+# Settling after a gain switch: the amplifier output is continuous across a switch and
+# approaches the new stage's value with that stage's time constant, so the residual is
+# |v_old / v_new - 1| exp(-t / tau).  Entering a stage from above (signal falling, up by
+# decades) the factor is below 1; from below it is 9, or 99 after a saturated conversion
+# (two stages down).  The device's default settling times are 5 tau for stages 4..7
+# (0.6 % of a one-decade step left); the reduction wants the residual below
+# SETTLING_RESIDUAL, with the time constants up to 5 % longer than nominal.
+SETTLING_RESIDUAL = 1e-5
+TAU_TOLERANCE = 1.05
 
 
 class DeviceError(RuntimeError):
@@ -231,7 +242,23 @@ class Device:
         self._hb_task = self.network.send_periodic(0x700 + self.host_id, [0x05], self.heartbeat_s)
         self.write(0x1016, 1, (self.host_id << 16) | round(self.consumer_timeout_s * 1000))
         self.write(0x1802, 1, 0x380 + self.node_id)   # statuswords on change (disabled by default)
+        self.configure_settling()
         self.node.nmt.state = "OPERATIONAL"
+
+    def configure_settling(self, residual: float = SETTLING_RESIDUAL) -> list[int]:
+        """Sets each stage's settling time (0x2123) long enough for the switching transient
+        to fall below `residual` of the value (never shorter than the device's setting);
+        returns the settling times in us."""
+        out = []
+        for k in range(8):
+            tau_us = float(self.read(0x2122, k + 1)) * TAU_TOLERANCE
+            factor = 1.0 if k == 7 else 99.0   # the top stage is only entered from below in gain
+            need = math.ceil(tau_us * math.log(factor / residual))
+            have = int(self.read(0x2123, k + 1))
+            if need > have:
+                self.write(0x2123, k + 1, need)
+            out.append(max(need, have))
+        return out
 
     def close(self) -> None:
         if self.network is None:
