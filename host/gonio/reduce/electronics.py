@@ -13,12 +13,21 @@ class Electronics:
     transimpedance_v_a: np.ndarray   # (8,) per stage, from the device (0x2121)
     time_constant_s: np.ndarray      # (8,) first-order lag per stage (0x2122)
     adc_full_scale_v: float          # (0x2124)
+    # (8,) true / nominal transimpedance relative to stage 0, calibrated on the run (gain.py)
+    gain_correction: np.ndarray = dataclasses.field(default_factory=lambda: np.ones(8))
 
     @classmethod
     def from_metadata(cls, meta: dict) -> "Electronics":
         return cls(np.asarray(meta["transimpedance_v_a"], float), np.asarray(meta["time_constant_us"], float) * 1e-6,
                    float(meta["adc_full_scale_v"]))
 
+    def with_gain_correction(self, correction) -> "Electronics":
+        c = np.asarray(correction, float)
+        if c.shape != (8,) or not np.all(np.isfinite(c)) or np.any(c <= 0):
+            raise ValueError(f"gain correction {c.tolist()}: expected 8 positive finite factors")
+        return dataclasses.replace(self, gain_correction=c)
+
     def amperes(self, counts, stage) -> np.ndarray:
         stage = np.asarray(stage, dtype=np.intp)
-        return np.asarray(counts, float) * (self.adc_full_scale_v / ADC_COUNTS) / self.transimpedance_v_a[stage]
+        gain = self.transimpedance_v_a * self.gain_correction
+        return np.asarray(counts, float) * (self.adc_full_scale_v / ADC_COUNTS) / gain[stage]

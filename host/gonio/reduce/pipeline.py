@@ -14,6 +14,7 @@ from ..scan.strategy import Look
 from ..storage.raw import RawRun
 from .dark import Dark, dark_from_sweeps
 from .electronics import Electronics
+from .gain import GainCalibration, calibrate_gains
 from .lag import LagCheck, lag_check
 from .noise import proportional_noise
 from .reference import ReferenceBeam, reference_from_raster
@@ -32,9 +33,22 @@ class Calibration:
     lag_checks: list[LagCheck] = dataclasses.field(default_factory=list)
     proportional_noise: float = 0.0
     lamp_rel_uncertainty: float = 0.0   # from a closing reference, when the run has one
+    gains: GainCalibration = dataclasses.field(default_factory=GainCalibration.nominal)
+
+    def gain_rel_uncertainty(self, samples: list[SweepSamples]) -> float:
+        """Relative uncertainty of a result made of these samples from the calibrated gain
+        ratios: each stage's sigma weighted by its share of the summed current (the stages
+        are calibrated through a chain of the same switches, so the shares add linearly)."""
+        cur = np.zeros(8)
+        for s in samples:
+            m = s.usable & (s.current_a > 0)
+            cur += np.bincount(s.stage[m], weights=s.current_a[m], minlength=8)[:8]
+        if cur.sum() <= 0:
+            return 0.0
+        return float(np.sum(cur / cur.sum() * self.gains.sigma_rel))
 
     def summary(self) -> dict:
-        return {"reference": self.reference.to_dict(),
+        return {"reference": self.reference.to_dict(), "gain_ratios": self.gains.to_dict(),
                 "detector_offsets_deg": dataclasses.asdict(self.offsets),
                 "dark": self.dark.to_dict(), "proportional_noise": self.proportional_noise,
                 "lamp_rel_uncertainty": self.lamp_rel_uncertainty,
@@ -65,13 +79,18 @@ def calibrate(run: RawRun) -> Calibration:
     if not run.sweeps("reference"):
         raise ValueError(f"{run.path} has no reference-beam sweeps: BRTF needs Sigma (eq. 3.3)")
     r0, r0_sigma = _r0(run, "reference", dark)
+    # the gain ratios first, from every switch of the run on the nominal gains (gain.py)
+    lit = [g for g in ["reference", "calibration"] + run.incidences()]
+    nominal = [s for g in lit for s in _samples(run, g, electronics, dark, scales, r0)]
+    gains = calibrate_gains(nominal, electronics.time_constant_s)
+    electronics = electronics.with_gain_correction(gains.correction)
     ref_samples = _samples(run, "reference", electronics, dark, scales, r0)
     raster = [s for s, g in zip(ref_samples, run.sweeps("reference"))
               if json.loads(g.attrs["sweep"])["tag"].startswith("raster")]
     if len(raster) < 3:
         raise ValueError(f"{run.path}: the reference raster has {len(raster)} sweeps; at least 3 are needed")
     reference = reference_from_raster(raster, r0, r0_sigma)
-    cal = Calibration(electronics, dark, reference, reference.offsets, scales)
+    cal = Calibration(electronics, dark, reference, reference.offsets, scales, gains=gains)
     lag_groups = run.sweeps("calibration")
     if lag_groups:
         comp = _samples(run, "calibration", electronics, dark, scales, r0, lag=True)
@@ -127,7 +146,9 @@ def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) ->
     theta, phi = theta_phi_deg(merged.vectors)
     inc = IncidenceBRTF(float(g0.attrs["theta_in_deg"]), float(g0.attrs["phi_in_deg"]), theta, phi,
                         merged.values, merged.sigmas)
-    return sphere.integrate_incidence(inc, rel_sigma_reference_beam=cal.reference.sigma_rel_uncertainty,
+    # Sigma and the gain ratios scale every point alike: both go into the reference term
+    rel_scale = float(np.hypot(cal.reference.sigma_rel_uncertainty, cal.gain_rel_uncertainty(samples)))
+    return sphere.integrate_incidence(inc, rel_sigma_reference_beam=rel_scale,
                                       rel_sigma_lamp_reference=cal.lamp_rel_uncertainty)
 
 
