@@ -2,41 +2,58 @@
 
 The dark term comes from the dark sweeps.  The proportional term c (lamp flicker the
 reference cannot follow, detector non-uniformity) is found on the run itself, as the
-dissertation found it from repeated sweeps binned on 0.25 deg: within 0.25-deg bins
-along each sweep the samples scatter about a local line by their noise; the excess over
-the dark noise, against the signal, gives c."""
+dissertation found it from repeated sweeps binned on 0.25 deg: samples scatter about
+the smooth signal by their noise; the excess over the dark noise, against the signal,
+gives c.
+
+The smooth signal is a quadratic through WINDOW consecutive settled samples of one
+stage (a few hundredths of a degree at the rig's sample rates), not a line through a
+0.25-deg bin: on a peak narrower than a degree (clear glass, honeycomb) a line across
+a bin leaves the peak's own shape as "noise" (c came out at 14 % on clear glass,
+1e-4 on a Lambertian).  Windows where the signal changes by more than MAX_CHANGE
+across them, or that the dark noise dominates, carry no information on c and are
+skipped; c is the median over the rest.
+"""
 from __future__ import annotations
 
 import numpy as np
 
-BIN_DEG = 0.25
+WINDOW = 8
+MAX_CHANGE = 0.05       # relative change of the signal across a window
+MIN_SNR = 20.0          # signal over dark noise
 
 
-def proportional_noise(samples, min_per_bin: int = 8) -> tuple[float, int]:
-    """Relative noise c and the number of bins it rests on."""
+def _windows(n: int, w: int) -> np.ndarray:
+    starts = np.arange(0, n - w + 1, w)
+    return starts[:, None] + np.arange(w)[None, :]
+
+
+def proportional_noise(samples, window: int = WINDOW) -> tuple[float, int]:
+    """Relative noise c and the number of windows it rests on (0: not determined, c = 0)."""
+    u = np.arange(window) - 0.5 * (window - 1)
+    A = np.column_stack([np.ones(window), u, u * u])
+    proj = A @ np.linalg.pinv(A)            # fit of a quadratic: residual = (1 - proj) y
+    resid_op = np.eye(window) - proj
     ratios = []
     for s in samples:
-        a = s.angles_deg[s.sweep_axis]
-        m = s.usable
-        if m.sum() < min_per_bin:
+        m = np.flatnonzero(s.usable)
+        if len(m) < window:
             continue
-        a, i, sd = a[m], s.current_a[m], s.sigma_dark_a[m]
-        bins = np.floor(a / BIN_DEG).astype(np.int64)
-        order = np.argsort(bins, kind="stable")
-        bins, a, i, sd = bins[order], a[order], i[order], sd[order]
-        edges = np.flatnonzero(np.diff(bins)) + 1
-        for lo, hi in zip(np.r_[0, edges], np.r_[edges, len(bins)]):
-            if hi - lo < min_per_bin:
-                continue
-            x, y = a[lo:hi], i[lo:hi]
-            level = np.mean(y)
-            if level <= 20 * np.mean(sd[lo:hi]):
-                continue  # the dark noise dominates: no information on c
-            A = np.vstack([x - x.mean(), np.ones_like(x)]).T
-            coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-            resid = y - A @ coef
-            excess = resid.var(ddof=2) - np.mean(sd[lo:hi] ** 2)
-            ratios.append(max(excess, 0.0) / level**2)
+        idx = _windows(len(m), window)
+        rows = m[idx]                                        # (K, W) sample indices
+        contiguous = np.all(np.diff(rows, axis=1) == 1, axis=1)
+        one_stage = np.all(s.stage[rows] == s.stage[rows][:, :1], axis=1)
+        y = s.current_a[rows]
+        sd2 = np.mean(s.sigma_dark_a[rows] ** 2, axis=1)
+        level = np.mean(y, axis=1)
+        change = np.ptp(y, axis=1) / np.where(level > 0, level, np.inf)
+        ok = contiguous & one_stage & (level > MIN_SNR * np.sqrt(sd2)) & (change < MAX_CHANGE)
+        if not np.any(ok):
+            continue
+        r = y[ok] @ resid_op.T
+        var = np.sum(r * r, axis=1) / (window - 3)
+        ratios.append(np.maximum(var - sd2[ok], 0.0) / level[ok] ** 2)
     if not ratios:
         return 0.0, 0
-    return float(np.sqrt(np.median(ratios))), len(ratios)
+    allr = np.concatenate(ratios)
+    return float(np.sqrt(np.median(allr))), int(allr.size)
