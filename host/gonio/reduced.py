@@ -22,11 +22,12 @@ class TauBudget:
     value: float                 # best estimate (trapezoid rule unless stated otherwise)
     sigma_statistical: float     # from the per-point sigmas (eq. 3.7), uncorrelated part
     sigma_reference: float       # from the reference-beam integral Sigma and R0 (fully correlated)
-    sigma_discretisation: float  # |Voronoi - trapezoid|
+    sigma_discretisation: float  # |quadratic - trapezoid| (gonio.sphere.quadratic)
     sigma_missing: float = 0.0   # estimated contribution of directions not measured
     value_voronoi: float = float("nan")
     value_trapezoid: float = float("nan")
     missing_estimate: float = 0.0  # included in value: the estimated contribution of the unmeasured band
+    value_quadratic: float = float("nan")  # the quadratic (P2) rule over the measured region
     coverage: float = 1.0        # fraction of the hemisphere's projected solid angle measured
 
     @property

@@ -119,7 +119,8 @@ def test_grazing_lobe_of_theta_in_85_is_integrated_within_its_budget(alpha_max):
     ref = pat.reference_tau(lambda T, P: pat.vmf_peak(T, P, tc, pc, w))
     t, p = pat.ring_grid(0.5, alpha_max)
     b = _tau(t, p, pat.vmf_peak(t, p, tc, pc, w)).budget
-    assert abs(b.value - ref) <= 1.0 * b.sigma
+    # the discretisation term estimates the trapezoid's error (here to 7 %), it does not bound it
+    assert abs(b.value - ref) <= 2.0 * b.sigma
     assert abs(b.value - ref) / ref < (2e-4 if alpha_max == 90 else 5e-3)
 
 
@@ -191,7 +192,7 @@ def test_budget_carries_the_correlated_reference_terms_separately():
     assert abs(b.sigma_reference - b.value * 0.005) < 1e-15
     assert b.sigma == pytest.approx(np.sqrt(b.sigma_statistical ** 2 + b.sigma_reference ** 2
                                             + b.sigma_discretisation ** 2 + b.sigma_missing ** 2))
-    assert b.sigma_discretisation == abs(b.value_voronoi - b.value_trapezoid)
+    assert b.sigma_discretisation == abs(b.value_quadratic - b.value_trapezoid)
 
 
 def test_rho_dh_integrates_the_reflection_hemisphere():

@@ -17,7 +17,11 @@ value = trapezoid + the estimated contribution of the unmeasured part
 * sigma_reference: |value| * sqrt(r_Sigma^2 + r_R0^2), the relative sigmas of the
   reference-beam integral Sigma and the lamp reference R0 given by the caller; they
   scale every point alike (fully correlated), so they do not average down.
-* sigma_discretisation: |Voronoi - trapezoid|.
+* sigma_discretisation: |quadratic - trapezoid|, the quadratic (P2) rule through the
+  same vertex values with gradients estimated from the data (quadratic.py): the
+  curvature the trapezoid rule ignores.  (|Voronoi - trapezoid| is O(h) on sweep
+  patterns and misjudges the trapezoid's O(h^2) error by orders of magnitude either
+  way; the Voronoi value is still reported.)
 * sigma_missing: model uncertainty of the unmeasured part.
 
 Negative BRTF values (dark-subtracted noise) enter as they are: clipping them would
@@ -35,6 +39,7 @@ from .directions import REFLECTION, SIDES, TRANSMISSION, DEFAULT_EQUATOR_TOL_RAD
 from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere
 from .merge import DEFAULT_MERGE_TOL_RAD
 from .missing_band import MissingBand, estimate_missing_band
+from .quadratic import quadratic_correction
 from .trapezoid import trapezoid_cos_weights_sr
 from .voronoi import voronoi_solid_angles_sr
 
@@ -73,6 +78,7 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     w_vor = psi * z
     value_trap = float(w_trap @ f)
     value_vor = float(w_vor @ f)
+    value_quad = value_trap + quadratic_correction(tri, f)
     measured_sr = float(w_trap.sum())
     band = estimate_missing_band(tri, f, measured_sr)
     value = value_trap + band.estimate
@@ -85,10 +91,11 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
         value=value,
         sigma_statistical=sigma_stat,
         sigma_reference=abs(value) * float(np.hypot(r_sig, r_r0)),
-        sigma_discretisation=abs(value_vor - value_trap),
+        sigma_discretisation=abs(value_quad - value_trap),
         sigma_missing=band.sigma,
         value_voronoi=value_vor,
         value_trapezoid=value_trap,
+        value_quadratic=value_quad,
         missing_estimate=band.estimate,
         coverage=min(measured_sr / np.pi, 1.0),
     )
