@@ -8,9 +8,12 @@ reduction of one incidence and their sum:
 
     prepare    select the hemisphere, merge repeated directions, triangulate (Qhull)
     areas      Voronoi solid angles of every point (hemisphere cells, sum 2 pi)
+    trapezoid  the trapezoid rule alone: cos-weighted weights of the triangles, summed
     tau        tau_dh both ways (Voronoi midpoint and trapezoid) with its budget
     grid       linear resampling onto a 1 x 1 deg theta/phi grid of the hemisphere
     total      prepare + areas + tau + grid: "one incidence reduced"
+    fit        a cosgauss fit (gonio.fit.fit_incidence) of data made from the model with
+               the aerogel parameters at theta_in = 0 [R 3] plus 0.5 % noise (not in total)
 
 Each figure is the median of several runs, as wall-clock time (time.perf_counter)
 and as CPU time of this process (time.process_time).  The machine is shared (2
@@ -22,21 +25,23 @@ upper half of the range; N log N over the same range has a slope of about 1.1.  
 Voronoi areas are also timed with scipy's SphericalVoronoi on the mirrored set
 (REFERENCE.md 7) up to 5e4 points.
 
-Writes bench/results/reduction_scaling.json and prints a table.  Timings belong
+Writes bench/results/reduction_scaling.json and reduction_scaling.png and prints a table.  Timings belong
 here, never in tests.  Run: .venv/bin/python bench/reduction_scaling.py [--quick]
 """
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import pathlib
-import platform
 import time
 
 import numpy as np
 
+from stamp import RESULTS, write_result
+
 from gonio import sphere
+from gonio.fit import fit_incidence
+from gonio.models.registry import make_model
+from gonio.reduced import IncidenceBRTF
 
 SIZES = [1000, 3000, 10000, 30000, 100000, 200000]
 GRID_THETA = np.arange(90.0, 180.0 + 1e-9, 1.0)
@@ -91,15 +96,37 @@ def time_once(theta, phi, f, s):
     t1 = _now()
     cells = sphere.voronoi_solid_angles_sr(hemi.triangulation, "hemisphere")
     t2 = _now()
-    res = sphere.integrate_hemisphere(hemi, rel_sigma_reference_beam=2e-3, rel_sigma_lamp_reference=1e-3)
+    trap = float(sphere.trapezoid_cos_weights_sr(hemi.triangulation) @ hemi.merged.values)
     t3 = _now()
-    grid = sphere.resample_hemispheres([hemi], GRID_THETA, GRID_PHI)
+    res = sphere.integrate_hemisphere(hemi, rel_sigma_reference_beam=2e-3, rel_sigma_lamp_reference=1e-3)
     t4 = _now()
+    grid = sphere.resample_hemispheres([hemi], GRID_THETA, GRID_PHI)
+    t5 = _now()
     check = {"cells_sum_minus_2pi": float(cells.sum() - 2 * np.pi), "tau": res.budget.value,
-             "tau_voronoi": res.budget.value_voronoi, "grid_supported": float(grid.supported.mean()),
-             "n_merged_points": int(len(hemi.vectors))}
-    wall = {"prepare": t1 - t0, "areas": t2 - t1, "tau": t3 - t2, "grid": t4 - t3, "total": t4 - t0}
-    return {k: float(v[0]) for k, v in wall.items()}, {k: float(v[1]) for k, v in wall.items()}, check
+             "tau_voronoi": res.budget.value_voronoi, "tau_trapezoid_alone": trap,
+             "grid_supported": float(grid.supported.mean()), "n_merged_points": int(len(hemi.vectors))}
+    d = {"prepare": t1 - t0, "areas": t2 - t1, "trapezoid": t3 - t2, "tau": t4 - t3, "grid": t5 - t4,
+         "total": (t1 - t0) + (t2 - t1) + (t5 - t3)}
+    return {k: float(v[0]) for k, v in d.items()}, {k: float(v[1]) for k, v in d.items()}, check
+
+
+AEROGEL_0 = [-0.0281151, 0.21526, 0.688977, 0.0626942, 1.83586, 0.0120551]
+
+
+def time_fit(theta, phi, seed=0):
+    """CPU and wall time of a cosgauss fit to model data at these directions, and its result."""
+    rng = np.random.default_rng(seed)
+    model = make_model("cosgauss", "transmission")
+    f = model.brtf_deg(np.array(AEROGEL_0), 0.0, 0.0, theta, phi)
+    sig = 0.005 * np.abs(f) + 1e-4
+    inc = IncidenceBRTF(0.0, 0.0, theta, phi, f + sig * rng.normal(size=len(f)), sig)
+    t0 = _now()
+    fit = fit_incidence(inc, "cosgauss")
+    t1 = _now()
+    err = float(np.max(np.abs(fit.params - AEROGEL_0) / np.maximum([s or 0.0 for s in fit.sigma], 1e-300)))
+    return float((t1 - t0)[0]), float((t1 - t0)[1]), {"converged": fit.converged, "nfev": fit.nfev,
+                                                       "chi2_per_dof": fit.chi2_per_dof,
+                                                       "max_abs_pull": err}
 
 
 def time_scipy_voronoi(theta, phi):
@@ -111,10 +138,37 @@ def time_scipy_voronoi(theta, phi):
     return time.perf_counter() - t0
 
 
+STAGES = ("prepare", "areas", "trapezoid", "tau", "grid", "total", "fit")
+
+
+def plot(rows, path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ns = np.array([r["n_points"] for r in rows], float)
+    fig, ax = plt.subplots(figsize=(7, 4.6))
+    for k, stage in enumerate(STAGES):
+        y = np.array([r["median_cpu_s"].get(stage, np.nan) for r in rows], float)
+        ok = np.isfinite(y)
+        ax.loglog(ns[ok], y[ok], "o-", color=f"C{k}", lw=2.5 if stage == "total" else 1.2, label=stage)
+    ref = np.array([r["median_cpu_s"]["total"] for r in rows])
+    i = int(np.argmin(np.abs(ns - 3e4)))
+    nl = ns * np.log(ns)
+    ax.loglog(ns, ref[i] * nl / nl[i], "k:", label="N log N through total at 3e4")
+    ax.scatter([1e5], [2.0], marker="*", s=150, color="k", zorder=5, label="budget: 2 s at 1e5")
+    ax.set_xlabel("points per incidence")
+    ax.set_ylabel("CPU time (s), median")
+    ax.set_title("Reduction of one incidence (sphere numerics, fit)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="sizes up to 3e4, fewer repeats")
-    ap.add_argument("--out", default=str(pathlib.Path(__file__).parent / "results" / "reduction_scaling.json"))
     args = ap.parse_args()
     sizes = [n for n in SIZES if n <= 30000] if args.quick else SIZES
     rows = []
@@ -123,53 +177,57 @@ def main():
         f = brtf_of(v, c)
         s = 0.005 * f + 1e-4
         repeats = 7 if n <= 10000 else 5 if n <= 30000 else 3
+        if args.quick:
+            repeats = 3
         runs = [time_once(theta, phi, f, s) for _ in range(repeats)]
         med = {k: float(np.median([r[0][k] for r in runs])) for k in runs[0][0]}
         cpu = {k: float(np.median([r[1][k] for r in runs])) for k in runs[0][1]}
-        row = {"n_points": int(len(theta)), "repeats": repeats, "median_s": med, "median_cpu_s": cpu,
-               "check": runs[0][2]}
+        fit_repeats = 3 if n <= 30000 else 1
+        fits = [time_fit(theta, phi, seed) for seed in range(fit_repeats)]
+        med["fit"] = float(np.median([x[0] for x in fits]))
+        cpu["fit"] = float(np.median([x[1] for x in fits]))
+        row = {"n_points": int(len(theta)), "repeats": repeats, "fit_repeats": fit_repeats, "median_s": med,
+               "median_cpu_s": cpu, "check": runs[0][2], "fit": fits[0][2]}
         if n <= 50000:
             row["scipy_spherical_voronoi_areas_s"] = float(np.median([time_scipy_voronoi(theta, phi)
                                                                       for _ in range(3)]))
         rows.append(row)
-        print(f"{row['n_points']:>7d} pts  prepare {med['prepare']:.3f}  areas {med['areas']:.3f}  "
-              f"tau {med['tau']:.3f}  grid {med['grid']:.3f}  total {med['total']:.3f} s  "
-              f"(cpu {cpu['total']:.3f} s)"
+        print(f"{row['n_points']:>7d} pts  cpu: prepare {cpu['prepare']:.3f}  areas {cpu['areas']:.3f}  "
+              f"trapezoid {cpu['trapezoid']:.3f}  tau {cpu['tau']:.3f}  grid {cpu['grid']:.3f}  "
+              f"total {cpu['total']:.3f} s (wall {med['total']:.3f} s)  fit {cpu['fit']:.2f} s "
+              f"({row['fit']['nfev']} evaluations)"
               + (f"   [scipy SphericalVoronoi areas {row['scipy_spherical_voronoi_areas_s']:.3f} s]"
                  if "scipy_spherical_voronoi_areas_s" in row else ""), flush=True)
     ns = np.array([r["n_points"] for r in rows], dtype=float)
-    tot = np.array([r["median_s"]["total"] for r in rows])
-    tot_cpu = np.array([r["median_cpu_s"]["total"] for r in rows])
     upper = ns >= np.median(ns)
-    slope = float(np.polyfit(np.log(ns[upper]), np.log(tot[upper]), 1)[0])
-    slope_cpu = float(np.polyfit(np.log(ns[upper]), np.log(tot_cpu[upper]), 1)[0])
     nlogn = float(np.polyfit(np.log(ns[upper]), np.log(ns[upper] * np.log(ns[upper])), 1)[0])
-    per_stage = {k: float(np.polyfit(np.log(ns[upper]),
-                                     np.log([r["median_cpu_s"][k] for r in np.array(rows)[upper]]), 1)[0])
-                 for k in ("prepare", "areas", "tau", "grid")}
-    at_1e5 = next((r["median_s"]["total"] for r in rows if abs(r["n_points"] - 1e5) < 2e4), None)
-    cpu_1e5 = next((r["median_cpu_s"]["total"] for r in rows if abs(r["n_points"] - 1e5) < 2e4), None)
-    summary = {
-        "exponent_total_upper_half": slope, "exponent_total_cpu_upper_half": slope_cpu,
-        "exponent_n_log_n_same_range": nlogn, "cpu_s_at_1e5_points": cpu_1e5,
-        "exponent_per_stage_cpu_upper_half": per_stage, "total_s_at_1e5_points": at_1e5,
-        "budget_s_at_1e5_points": 2.0,
-    }
-    result = {
+    exps = {k: float(np.polyfit(np.log(ns[upper]), np.log([r["median_cpu_s"][k] for r in np.array(rows)[upper]]), 1)[0])
+            for k in STAGES}
+    slope_wall = float(np.polyfit(np.log(ns[upper]), np.log([r["median_s"]["total"] for r in np.array(rows)[upper]]),
+                                  1)[0])
+    at = lambda key, stage: next((r[key][stage] for r in rows if abs(r["n_points"] - 1e5) < 2e4), None)  # noqa: E731
+    cpu_1e5, wall_1e5 = at("median_cpu_s", "total"), at("median_s", "total")
+    # cost per N log N from the smallest to the largest size of the upper half: flat or falling
+    # means no faster than N log N
+    per = [r["median_cpu_s"]["total"] / (r["n_points"] * np.log(r["n_points"])) for r in np.array(rows)[upper]]
+    summary = {"cpu_s_at_1e5_points": cpu_1e5, "wall_s_at_1e5_points": wall_1e5, "budget_s_at_1e5_points": 2.0,
+               "exponent_cpu_upper_half": exps, "exponent_total_wall_upper_half": slope_wall,
+               "exponent_n_log_n_same_range": nlogn,
+               "total_per_n_log_n_growth_upper_half": float(per[-1] / per[0]) if per else None}
+    met = bool(cpu_1e5 is not None and cpu_1e5 <= 2.0 and exps["total"] <= nlogn + 0.1)
+    png = RESULTS / "reduction_scaling.png"
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    plot(rows, png)
+    out = write_result("reduction_scaling", {
+        "title": "Reduction scaling: compute time against points per incidence",
+        "target": "one 1e5-point incidence (areas, tau both ways, one grid) in <= 2 s; cost no faster than N log N",
+        "target_met": met, "quick": bool(args.quick),
         "description": "sphere numerics of one incidence vs number of points (bench/reduction_scaling.py)",
-        "grid": "1 x 1 deg, theta 90..180, phi 0..359",
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
-                    "load_average_at_end": list(os.getloadavg()),
-                    "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS")},
-        "rows": rows, "summary": summary,
-    }
-    out = pathlib.Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"exponent of total time (upper half of N): wall {slope:.2f}, cpu {slope_cpu:.2f}  (N log N: {nlogn:.2f}); "
-          f"cpu per stage {', '.join(f'{k} {v:.2f}' for k, v in per_stage.items())}")
-    if at_1e5 is not None:
-        print(f"1e5 points: wall {at_1e5:.2f} s, cpu {cpu_1e5:.2f} s (budget 2 s); "
+        "grid": "1 x 1 deg, theta 90..180, phi 0..359", "rows": rows, "summary": summary, "plot": png.name})
+    print(f"exponents (cpu, upper half of N; N log N {nlogn:.2f}): "
+          + ", ".join(f"{k} {v:.2f}" for k, v in exps.items()))
+    if cpu_1e5 is not None:
+        print(f"1e5 points: cpu {cpu_1e5:.2f} s, wall {wall_1e5:.2f} s (budget 2 s); "
               f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print(f"wrote {out}")
 

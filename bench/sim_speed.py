@@ -12,30 +12,27 @@ lobes and, at -180 deg, the straight-through beam, until the requested rig time 
 passed.  Only the sweeps and the moves between them are timed.  The sample stream (TPDO 1 and 2) is decoded
 as the demo session does, so the bus work is the real one.
 
-    python bench/sim_speed.py [--sample aerogel] [--rig-seconds 60] [--seed 0]
+    python bench/sim_speed.py [--sample aerogel] [--rig-seconds 60] [--seed 0] [--repeats 3]
 
-Prints the figures and writes them to bench/results/sim_speed.json.  The time spent in
+Each sample runs `repeats` times (fresh rig, same seed); the figure is the median.
+Prints the figures and writes bench/results/sim_speed.json and sim_speed.png.  The time spent in
 the plant's convert() is measured by wrapping it (about 0.2 us of overhead per call).
 """
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import struct
 import sys
 import threading
 import time
-from pathlib import Path
-
 import can
 import canopen
 
-REPO = Path(__file__).resolve().parents[1]
+from stamp import REPO, RESULTS, write_result
+
 EDS = REPO / "protocol" / "gonio.eds"
-RESULTS = REPO / "bench" / "results" / "sim_speed.json"
 NODE = 0x10
+TARGET_S_PER_RIG_MINUTE = 10.0
 
 
 def axis_obj(n: int, local: int) -> int:
@@ -174,33 +171,67 @@ def run(sample: str | None, rig_seconds: float, seed: int, theta_in: float = 30.
         net.disconnect()
 
 
+def plot(rows, path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    fig, ax = plt.subplots(figsize=(7, 4))
+    names = [r["sample"] for r in rows]
+    y = [r["wall_seconds_per_rig_minute"] for r in rows]
+    conv = [r["convert_seconds_per_rig_minute"] for r in rows]
+    x = np.arange(len(rows))
+    ax.bar(x, y, color="C0", label="wall time (median of the runs)")
+    ax.bar(x, conv, color="C1", width=0.5, label="of which the plant's convert()")
+    ax.axhline(TARGET_S_PER_RIG_MINUTE, color="C3", ls="--", label="target 10 s per rig minute")
+    ax.set_xticks(x, names, rotation=20)
+    ax.set_ylabel("wall seconds per minute of rig time")
+    ax.set_title("Simulator speed at 2000 samples/s (firmware, bus, optics, electronics)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sample", action="append",
-                    help="sample(s) to run (default: empty, aerogel, honeycomb, lamella; 'test' = test-signal plant)")
+                    help="sample(s) to run (default: all; 'test' = test-signal plant)")
     ap.add_argument("--rig-seconds", type=float, default=60.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--theta-in", type=float, default=30.0, help="sample swivel during the sweeps (deg)")
+    ap.add_argument("--quick", action="store_true", help="20 s of rig time, one run per sample")
     ap.add_argument("--no-write", action="store_true", help="print only")
     args = ap.parse_args(argv)
-    samples = args.sample or ["test", "empty", "aerogel", "polymer", "honeycomb", "lamella", "clear"]
-    runs = []
+    if args.quick:
+        args.rig_seconds, args.repeats = 20.0, 1
+    samples = args.sample or ["test", "empty", "lambert", "aerogel", "polymer", "honeycomb", "lamella", "clear"]
+    rows = []
     for s in samples:
-        r = run(s, args.rig_seconds, args.seed, args.theta_in)
-        runs.append(r)
-        print(f"{r['sample']:>18}: {r['wall_seconds_per_rig_minute']:6.2f} s wall per rig minute "
-              f"({r['rig_seconds']:.1f} s rig in {r['wall_seconds']:.2f} s wall, {r['sweeps']} sweeps, "
-              f"{r['conversions']} conversions); convert() {r['convert_us_per_call']:.1f} us per call "
-              f"= {r['convert_seconds_per_rig_minute']:.2f} s per rig minute")
+        runs = [run(s, args.rig_seconds, args.seed, args.theta_in) for _ in range(max(1, args.repeats))]
+        runs.sort(key=lambda r: r["wall_seconds_per_rig_minute"])
+        r = dict(runs[len(runs) // 2])
+        r["runs_wall_seconds_per_rig_minute"] = [x["wall_seconds_per_rig_minute"] for x in runs]
+        rows.append(r)
+        print(f"{r['sample']:>18}: {r['wall_seconds_per_rig_minute']:6.2f} s wall per rig minute (median of "
+              f"{len(runs)}: {r['runs_wall_seconds_per_rig_minute']}; {r['rig_seconds']:.1f} s rig, {r['sweeps']} "
+              f"sweeps, {r['conversions']} conversions); convert() {r['convert_us_per_call']:.1f} us per call "
+              f"= {r['convert_seconds_per_rig_minute']:.2f} s per rig minute", flush=True)
     if not args.no_write:
-        RESULTS.parent.mkdir(parents=True, exist_ok=True)
-        out = {"benchmark": "sim_speed", "machine": {"python": platform.python_version(),
-                                                     "processor": platform.processor() or platform.machine(),
-                                                     "cpus": os.cpu_count(),
-                                                     "load_average_at_end": [round(x, 2) for x in os.getloadavg()]},
-               "target": "<= 10 s wall per rig minute at 2000 samples/s", "runs": runs}
-        RESULTS.write_text(json.dumps(out, indent=2) + "\n")
-        print(f"written {RESULTS.relative_to(REPO)}")
+        png = RESULTS / "sim_speed.png"
+        RESULTS.mkdir(parents=True, exist_ok=True)
+        plot(rows, png)
+        worst = max(r["wall_seconds_per_rig_minute"] for r in rows)
+        out = write_result("sim_speed", {
+            "title": "Simulator speed: wall time per minute of rig time at 2000 samples/s",
+            "target": "<= 10 s wall per rig minute at 2000 samples/s", "target_met": bool(worst <= TARGET_S_PER_RIG_MINUTE),
+            "quick": bool(args.quick), "rig_seconds": args.rig_seconds, "repeats": args.repeats,
+            "summary": {"worst_wall_seconds_per_rig_minute": worst,
+                        "worst_sample": max(rows, key=lambda r: r["wall_seconds_per_rig_minute"])["sample"]},
+            "runs": rows, "plot": png.name})
+        print(f"written {out.relative_to(REPO)} and {png.relative_to(REPO)}")
     return 0
 
 

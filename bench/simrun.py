@@ -1,0 +1,44 @@
+"""One measurement on the simulated rig and its reduction, as a study needs it: the
+host's own code path (gonio.measure.measure through the bus URI `sim?...`, then
+gonio.reduce.pipeline.reduce_run), a temporary raw file, and the result against the
+simulator's truth (benchmarks may ask the simulator; the host never does)."""
+from __future__ import annotations
+
+import dataclasses
+import os
+import pathlib
+import tempfile
+import time
+
+from gonio.driver.bus_uri import parse_bus_uri
+from gonio.driver.device import Device
+from gonio.measure import MeasureOptions, measure
+from gonio.reduce.pipeline import reduce_run
+
+
+def measure_and_reduce(sample: str, theta_in_deg: float, phi_in_deg: float, seed: int, strategy,
+                       rate_hz: int = 2000, sim_options: dict | None = None, keep: str | None = None) -> dict:
+    """tau_dh and its budget for one incidence, the truth, and the wall and rig time it took."""
+    from gonio_sim import truth
+    opts = {"sample": sample, "seed": seed} | (sim_options or {})
+    spec = parse_bus_uri("sim?" + "&".join(f"{k}={v}" for k, v in opts.items()), "bench")
+    with tempfile.TemporaryDirectory(prefix="gonio-bench-") as tmp:
+        path = pathlib.Path(keep) if keep else pathlib.Path(tmp) / "run.h5"
+        t0 = time.perf_counter()
+        with Device(spec) as dev:
+            measure(dev, path, MeasureOptions(sample, [theta_in_deg], phi_in_deg, rate_hz), strategy,
+                    say=lambda *a, **k: None)
+            rig_s = dev.rig_time_s()
+        t1 = time.perf_counter()
+        run, cal = reduce_run(path)
+        t2 = time.perf_counter()
+    inc = run.incidences[0]
+    b = inc.tau
+    true = truth.tau_dh(sample, theta_in_deg, phi_in_deg)
+    return {"sample": sample, "theta_in_deg": theta_in_deg, "phi_in_deg": phi_in_deg, "seed": seed,
+            "truth": true, "tau": b.value, "sigma": b.sigma, "error": b.value - true,
+            "budget": dataclasses.asdict(b), "points": int(len(inc.brtf)), "rig_s": rig_s,
+            "measure_wall_s": t1 - t0, "reduce_wall_s": t2 - t1, "pid": os.getpid(),
+            "lamp_rel_uncertainty": cal.lamp_rel_uncertainty, "proportional_noise": cal.proportional_noise,
+            "sigma_rel_reference": cal.reference.sigma_rel_uncertainty,
+            "gain_sigma_rel": cal.gains.sigma_rel.tolist(), "gains_calibrated": cal.gains.calibrated.tolist()}
