@@ -9,14 +9,18 @@ so every stage is calibrated relative to stage 0.
 Every auto-ranging switch on a smooth signal is a comparison: the last settled samples
 before the switch and the first settled samples after it see the same, slowly
 changing current through two stages.  Per switch, the currents (nominal gains, lag-
-compensated angles) on both sides are fitted by one quadratic in the angle along the
-sweep with a relative step on the higher stage's side,
+compensated angles) on both sides are fitted by one cubic in the angle along the
+sweep, of I or of log I, with a relative step on the higher stage's side,
 
     I_i = p(x_i) (1 + delta [stage_i = hi]),
 
-(linear least squares, refined once for the step's own effect); the residual scatter
-gives the step's sigma, so a switch on a steep flank, where the quadratic does not
-hold, weighs little.  The steps of one pair of stages are combined by their weighted
+(linear least squares, refined once for the step's own effect).  The step's sigma is
+the residual scatter's plus the change of the step from a quadratic p, plus what the
+time constants' tolerance does on the slope, so a switch on a steep flank, where the
+polynomial does not hold, weighs little; the second-order effect of the lag on a
+slope is taken off.  (A quadratic p takes part of the flank's cubic term for a step:
++5..+30 ppm per pair on the reference beam's flanks, with the same sign at every
+switch, so it does not average down.)  The steps of one pair of stages are combined by their weighted
 mean with outliers clipped, the spread beyond their sigmas inflating the result; the
 log-ratios of all pairs are then solved for log(g_k / g_0) by weighted least squares
 over the graph of observed pairs.  A stage without an observed path to stage 0 keeps
@@ -103,21 +107,27 @@ def switch_steps(samples, tau_s) -> list[tuple[int, int, float, float]]:
             if step is None:
                 continue
             lo_stage = min(a, b)
-            # the lag compensation uses the nominal time constants: an error of each of
-            # TAU_REL_TOLERANCE shifts the two sides by v dtau, seen as slope * v * dtau
+            # The lag compensation shifts each sample back by its stage's tau; a first-order
+            # stage passes an exponential e^(s t) with the gain 1 / (1 + s tau), not e^(-s tau),
+            # so on a slope s = dlnI/dt the compensated value is high by (s tau)^2 / 2
+            # (30 ppm at stage 4 on the reference beam's flank): taken off the step.
+            rate = step[2] * s.velocity_deg_s
+            bias = 0.5 * rate * rate * (tau_s[hi_stage] ** 2 - tau_s[lo_stage] ** 2)
+            # the nominal time constants may be off by TAU_REL_TOLERANCE each: the two sides
+            # are then shifted by v dtau, seen as slope * v * dtau
             dtau = TAU_REL_TOLERANCE * np.hypot(tau_s[a], tau_s[b])
-            sig_lag = abs(step[2] * s.velocity_deg_s * dtau)
-            out.append((lo_stage, hi_stage, step[0], float(np.hypot(step[1], sig_lag))))
+            sig_lag = abs(rate * dtau)
+            out.append((lo_stage, hi_stage, step[0] - bias, float(np.hypot(step[1], sig_lag))))
     return out
 
 
 def _fit_step(x, y, hi) -> tuple[float, float, float] | None:
-    """log(1 + delta) and its sigma for I = p(x) (1 + delta [hi]), with p a polynomial
-    in x either of I (signals going smoothly to zero, e.g. toward grazing) or of log I
-    (exponential flanks); the form whose relative residuals are smaller is taken.  The
-    sigma adds to the statistical one the change of the step from a quadratic to a
-    cubic p: where the signal is not smooth on the scale of the window, the step
-    depends on the model and the switch weighs little."""
+    """log(1 + delta), its sigma and the log-slope at the switch for I = p(x) (1 + delta
+    [hi]), p a cubic in x either of I (signals going smoothly to zero, e.g. toward
+    grazing) or of log I (exponential flanks); the form whose relative residuals are
+    smaller is taken.  The sigma adds to the statistical one the change of the step
+    from a quadratic p: where the signal is not smooth on the scale of the window, the
+    step depends on the model and the switch weighs little."""
     span = x.max() - x.min()
     if span <= 0 or np.any(y <= 0):
         return None
@@ -130,9 +140,9 @@ def _fit_step(x, y, hi) -> tuple[float, float, float] | None:
         c = form(u, y, hi, 3)
         if q is None or c is None:
             continue
-        sig = float(np.hypot(q[2], q[1] - c[1]))
-        if best is None or q[0] < best[0]:
-            best = (q[0], q[1], sig)
+        sig = float(np.hypot(c[2], q[1] - c[1]))
+        if best is None or c[0] < best[0]:
+            best = (c[0], c[1], sig)
     if best is None:
         return None
     # log-slope of the signal at the switch (between the two sides), per unit of x
