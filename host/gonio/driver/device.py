@@ -46,6 +46,10 @@ FATAL_EMCY = {0x8130, 0x9000} | {0xFF10 + n for n in range(4)} | {0xFF20 + n for
 # SETTLING_RESIDUAL, with the time constants up to 5 % longer than nominal.
 SETTLING_RESIDUAL = 1e-5
 TAU_TOLERANCE = 1.05
+# canopen's SDO timeout is wall-clock (0.3 s); a simulated rig answers in virtual time
+# but may compute for longer than that in wall time (optics tables on first use, two
+# runs sharing the cores), which aborted runs with "no SDO answer" under load
+SIMULATED_SDO_TIMEOUT_S = 10.0
 
 
 class DeviceError(RuntimeError):
@@ -195,6 +199,8 @@ class Device:
         self.network = net
         self.node = canopen.RemoteNode(self.node_id, str(self.eds_path))
         net.add_node(self.node)
+        if self.spec.simulated:
+            self.node.sdo.RESPONSE_TIMEOUT = SIMULATED_SDO_TIMEOUT_S
         self._wait_alive()
         self.identity = self._check_identity()
         self.scales = {n: Fraction(self.read(0x2010 + n - 1, 1), self.read(0x2010 + n - 1, 2)) for n in (1, 2, 3, 4)}
