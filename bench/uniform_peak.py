@@ -18,7 +18,7 @@ from gonio.scan.strategy import Incidence, Strategy, max_elevation_deg, transmis
 class UniformWithPeakRaster(Strategy):
     name = "uniform+peak-raster"
 
-    def __init__(self, spacing_deg: float = 5.0, velocity_deg_s: float = 20.0, rate_hz: int = 200,
+    def __init__(self, spacing_deg: float = 10.0, velocity_deg_s: float = 30.0, rate_hz: int = 200,
                  raster_half_width_deg: float = 1.5, raster_spacing_deg: float = 0.1,
                  raster_velocity_deg_s: float = 5.0, raster_rate_hz: int = 2000):
         self.spacing_deg, self.velocity_deg_s, self.rate_hz = spacing_deg, velocity_deg_s, rate_hz

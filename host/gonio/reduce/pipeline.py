@@ -32,7 +32,9 @@ class Calibration:
     scales: dict
     lag_checks: list[LagCheck] = dataclasses.field(default_factory=list)
     proportional_noise: float = 0.0
-    lamp_rel_uncertainty: float = 0.0   # from a closing reference, when the run has one
+    lamp_rel_uncertainty: float = 0.0   # from a closing reference, when the run has one (|change| / sqrt 2)
+    lamp_change: float = 0.0            # Sigma of the closing reference / Sigma - 1 (0 without one)
+    reference_times_s: tuple = ()       # rig time (mid) of the opening and the closing raster
     gains: GainCalibration = dataclasses.field(default_factory=GainCalibration.nominal)
 
     def gain_rel_uncertainty(self, samples: list[SweepSamples]) -> float:
@@ -51,7 +53,8 @@ class Calibration:
         return {"reference": self.reference.to_dict(), "gain_ratios": self.gains.to_dict(),
                 "detector_offsets_deg": dataclasses.asdict(self.offsets),
                 "dark": self.dark.to_dict(), "proportional_noise": self.proportional_noise,
-                "lamp_rel_uncertainty": self.lamp_rel_uncertainty,
+                "lamp_rel_uncertainty": self.lamp_rel_uncertainty, "lamp_change": self.lamp_change,
+                "reference_times_s": list(self.reference_times_s),
                 "lag_checks": [dict(dataclasses.asdict(c), offset_deg=c.offset_deg, offset_raw_deg=c.offset_raw_deg,
                                     measured_delay_s=c.measured_delay_s) for c in self.lag_checks]}
 
@@ -103,8 +106,40 @@ def calibrate(run: RawRun) -> Calibration:
                if json.loads(g.attrs["sweep"])["tag"].startswith("closing")]
     if len(closing) >= 3:
         again = reference_from_raster(closing, r0, r0_sigma)
-        cal.lamp_rel_uncertainty = abs(again.sigma_a_sr / reference.sigma_a_sr - 1.0) / np.sqrt(2.0)
+        cal.lamp_change = again.sigma_a_sr / reference.sigma_a_sr - 1.0
+        cal.lamp_rel_uncertainty = abs(cal.lamp_change) / np.sqrt(2.0)
+        cal.reference_times_s = (_mid_time(run.sweeps("reference"), "raster"),
+                                 _mid_time(run.sweeps("reference"), "closing"))
     return cal
+
+
+def _mid_time(groups, tag: str) -> float:
+    """Mean rig time of the sweeps whose tag starts with `tag`."""
+    t = [np.mean(json.loads(g.attrs["rig_time_s"])) for g in groups
+         if json.loads(g.attrs["sweep"])["tag"].startswith(tag)]
+    return float(np.mean(t))
+
+
+def lamp_interpolation(cal: Calibration, t_start_s: float, t_end_s: float) -> tuple[float, float]:
+    """Scale of Sigma for an incidence measured from t_start to t_end, and its relative sigma.
+
+    Between the opening and the closing reference the lamp normalisation (detector over
+    reference cell) changed by `lamp_change`; arc jumps do that, at unknown instants.
+    For one jump at a time uniform between the two references, the incidence's error is
+    the change times the fraction of its samples taken after the jump: its mean is
+    applied (Sigma interpolated in time), its spread is the uncertainty.  Without a
+    closing reference: no correction, and the run's own lamp_rel_uncertainty (0).
+    """
+    if len(cal.reference_times_s) != 2 or cal.reference_times_s[1] <= cal.reference_times_s[0]:
+        return 1.0, cal.lamp_rel_uncertainty
+    t0, t1 = cal.reference_times_s
+    span = t1 - t0
+    a = float(np.clip((t_start_s - t0) / span, 0.0, 1.0))
+    b = float(np.clip((t_end_s - t0) / span, 0.0, 1.0)) - a
+    mean = a + b / 2.0
+    var = max(a + b / 3.0 - mean * mean, 0.0)
+    d = cal.lamp_change
+    return 1.0 + mean * d, abs(d) * float(np.sqrt(var)) / (1.0 + mean * d)
 
 
 def brtf_points(samples: list[SweepSamples], cal: Calibration, c_rel: float):
@@ -142,14 +177,16 @@ def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) ->
     x, b, s, _, _, _ = brtf_points(samples, cal, c_rel)
     if len(b) == 0:
         raise ValueError(f"{run.path}:{group} has no usable samples")
+    times = [json.loads(g.attrs["rig_time_s"]) for g in run.sweeps(group)]
+    scale, rel_lamp = lamp_interpolation(cal, min(t[0] for t in times), max(t[1] for t in times))
+    b, s = b / scale, s / scale
     merged = sphere.merge_directions(x, b, s)
     theta, phi = theta_phi_deg(merged.vectors)
     inc = IncidenceBRTF(float(g0.attrs["theta_in_deg"]), float(g0.attrs["phi_in_deg"]), theta, phi,
                         merged.values, merged.sigmas)
     # Sigma and the gain ratios scale every point alike: both go into the reference term
     rel_scale = float(np.hypot(cal.reference.sigma_rel_uncertainty, cal.gain_rel_uncertainty(samples)))
-    return sphere.integrate_incidence(inc, rel_sigma_reference_beam=rel_scale,
-                                      rel_sigma_lamp_reference=cal.lamp_rel_uncertainty)
+    return sphere.integrate_incidence(inc, rel_sigma_reference_beam=rel_scale, rel_sigma_lamp_reference=rel_lamp)
 
 
 def reduce_run(path) -> tuple[ReducedRun, Calibration]:

@@ -23,21 +23,58 @@ class ReducedFileError(ValueError):
     """Not a reduced gonio file."""
 
 
-def _budget(t: TauBudget | None) -> str:
-    return "null" if t is None else json.dumps(dataclasses.asdict(t))
+def _finite(name: str, values) -> None:
+    a = np.asarray(values, dtype=float)
+    bad = np.flatnonzero(~np.isfinite(a.ravel()))
+    if bad.size:
+        raise ValueError(f"{name} holds {bad.size} non-finite values (first at {bad[0]}: {a.ravel()[bad[0]]}); "
+                         f"a reduced file carries finite numbers only")
+
+
+def _budget(t: TauBudget | None, where: str) -> str:
+    if t is None:
+        return "null"
+    d = dataclasses.asdict(t)
+    for k, v in d.items():
+        _finite(f"{where}: {k}", [v])
+    return json.dumps(d, allow_nan=False)
+
+
+def _json(obj, what: str) -> str:
+    try:
+        return json.dumps(obj, default=float, allow_nan=False)
+    except ValueError as e:
+        raise ValueError(f"the {what} holds a non-finite number ({e}); a reduced file carries finite numbers only") from e
 
 
 def write_reduced(path, run: ReducedRun, calibration: dict | None = None, grids: dict | None = None) -> None:
-    """grids: incidence index -> (theta_deg, phi_deg, values (T, P), support (T, P))."""
+    """grids: incidence index -> (theta_deg, phi_deg, values (T, P), support (T, P)).
+
+    Every number must be finite (a NaN or an overflow is refused with where it was,
+    before the file is opened); a grid's unsupported cells are marked by `support`."""
+    calib = _json(calibration or {}, "calibration summary")
+    budgets = []
+    for k, inc in enumerate(run.incidences):
+        where = f"incidence {k} (theta_in {inc.theta_in_deg:g} deg)"
+        for name in ("theta_out_deg", "phi_out_deg", "brtf", "sigma"):
+            _finite(f"{where}: {name}", getattr(inc, name))
+        if inc.solid_angle_sr is not None:
+            _finite(f"{where}: solid_angle_sr", inc.solid_angle_sr)
+        _finite(f"{where}: theta_in_deg, phi_in_deg", [inc.theta_in_deg, inc.phi_in_deg])
+        budgets.append((_budget(inc.tau, f"{where}: tau"), _budget(inc.rho, f"{where}: rho")))
+        if grids and k in grids:
+            th, ph, vals, sup = grids[k]
+            _finite(f"{where}: grid axes", np.concatenate([np.ravel(th), np.ravel(ph)]))
+            _finite(f"{where}: grid/brtf", np.asarray(vals)[np.asarray(sup, bool)])
     with h5py.File(Path(path), "w") as f:
         f.attrs["format"] = FORMAT
         f.attrs["sample_name"] = run.sample_name
         f.attrs["metadata"] = json.dumps(run.metadata, default=str)
-        f.attrs["calibration"] = json.dumps(calibration or {}, default=float)
+        f.attrs["calibration"] = calib
         for k, inc in enumerate(run.incidences):
             g = f.create_group(f"incidence_{k:02d}")
             g.attrs["theta_in_deg"], g.attrs["phi_in_deg"] = inc.theta_in_deg, inc.phi_in_deg
-            g.attrs["tau"], g.attrs["rho"] = _budget(inc.tau), _budget(inc.rho)
+            g.attrs["tau"], g.attrs["rho"] = budgets[k]
             for name in ("theta_out_deg", "phi_out_deg", "brtf", "sigma"):
                 g.create_dataset(name, data=getattr(inc, name), compression="gzip", shuffle=True)
             if inc.solid_angle_sr is not None:
@@ -47,7 +84,8 @@ def write_reduced(path, run: ReducedRun, calibration: dict | None = None, grids:
                 gg = g.create_group("grid")
                 gg.create_dataset("theta_deg", data=th)
                 gg.create_dataset("phi_deg", data=ph)
-                gg.create_dataset("brtf", data=vals, compression="gzip")
+                sup = np.asarray(sup, bool)
+                gg.create_dataset("brtf", data=np.where(sup, vals, 0.0), compression="gzip")  # 0 where unsupported
                 gg.create_dataset("support", data=sup)
 
 
