@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 
 import h5py
+import numpy as np
 
 from ..reduced import IncidenceBRTF, ReducedRun, TauBudget
 
