@@ -2,9 +2,9 @@
 firmware reacts as the protocol says."""
 import pytest
 
-from gonio.stream import StreamLayout, decode
+from gonio.stream import decode
 
-from ..support import NODE, SweepWatcher, enable, home, sweep, sync
+from ..support import NODE, enable, home, start_stream, sweep, sync
 
 
 def emcy_codes(frames):
@@ -14,12 +14,7 @@ def emcy_codes(frames):
 @pytest.fixture
 def streaming(rig):
     net, node, frames = rig
-    layout = StreamLayout.from_files(NODE)
-    watcher = SweepWatcher(layout.cob_ids)
-    net.notifier.add_listener(watcher)
-    node.nmt.state = "OPERATIONAL"
-    enable(node, 4)
-    home(node, 4)
+    layout, watcher = start_stream(net, node)
     return net, node, frames, layout, watcher
 
 
@@ -107,3 +102,21 @@ def test_unknown_fault_is_refused_with_the_accepted_kinds(rig):
         net.bus.rig.schedule_fault("meteor")
     with pytest.raises(ValueError, match="takes parameters"):
         net.bus.rig.schedule_fault("stall", axis=2)
+
+
+def test_lamp_failure_darkens_both_channels_and_drops_lamp_ready():
+    from ..support import make_rig
+    net, node, frames = make_rig(sample="empty", seed=1)
+    try:
+        rig = net.bus.rig
+        assert node.sdo[0x2131][2].raw == 1
+        rig.schedule_fault("lamp_failure")
+        rig.run_while_busy()
+        assert node.sdo[0x2131][2].raw == 0, "lamp-ready input still up"
+        det, ref = rig.plant.convert(rig.now_us + 500, (0, 0, 144000, 0), 0, True)
+        assert abs(ref) < 2000, f"reference channel still lit: {ref} counts"
+        rig.schedule_fault("lamp_restore")
+        rig.run_while_busy()
+        assert node.sdo[0x2131][2].raw == 1
+    finally:
+        net.disconnect()
