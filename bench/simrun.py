@@ -16,9 +16,20 @@ from gonio.measure import MeasureOptions, measure
 from gonio.reduce.pipeline import reduce_run
 
 
+def incidence_rig_time_s(path) -> float:
+    """Rig time of the first incidence: from the end of the lag calibration (where the
+    strategy lab starts too) to the end of the incidence's last sweep."""
+    import json
+    from gonio.storage.raw import RawRun
+    with RawRun(path) as run:
+        end = lambda groups: max(json.loads(g.attrs["rig_time_s"])[1] for g in groups)  # noqa: E731
+        return end(run.sweeps(run.incidences()[0])) - end(run.sweeps("calibration"))
+
+
 def measure_and_reduce(sample: str, theta_in_deg: float, phi_in_deg: float, seed: int, strategy,
                        rate_hz: int = 2000, sim_options: dict | None = None, keep: str | None = None) -> dict:
-    """tau_dh and its budget for one incidence, the truth, and the wall and rig time it took."""
+    """tau_dh and its budget for one incidence, the truth, and the wall and rig time it took
+    (rig_s the whole run, incidence_rig_s the incidence's own sweeps and moves)."""
     from gonio_sim import truth
     opts = {"sample": sample, "seed": seed} | (sim_options or {})
     spec = parse_bus_uri("sim?" + "&".join(f"{k}={v}" for k, v in opts.items()), "bench")
@@ -32,12 +43,14 @@ def measure_and_reduce(sample: str, theta_in_deg: float, phi_in_deg: float, seed
         t1 = time.perf_counter()
         run, cal = reduce_run(path)
         t2 = time.perf_counter()
+        inc_rig_s = incidence_rig_time_s(path)
     inc = run.incidences[0]
     b = inc.tau
     true = truth.tau_dh(sample, theta_in_deg, phi_in_deg)
     return {"sample": sample, "theta_in_deg": theta_in_deg, "phi_in_deg": phi_in_deg, "seed": seed,
             "truth": true, "tau": b.value, "sigma": b.sigma, "error": b.value - true,
             "budget": dataclasses.asdict(b), "points": int(len(inc.brtf)), "rig_s": rig_s,
+            "incidence_rig_s": inc_rig_s,
             "measure_wall_s": t1 - t0, "reduce_wall_s": t2 - t1, "pid": os.getpid(),
             "lamp_rel_uncertainty": cal.lamp_rel_uncertainty, "proportional_noise": cal.proportional_noise,
             "sigma_rel_reference": cal.reference.sigma_rel_uncertainty,

@@ -101,10 +101,13 @@ class Adaptive1995(Strategy):
         level_az = np.sort(azimuths)
         spacing = self.spacing
         for level in range(1, self.depth + 1):
-            # high ranges of every sweep measured so far, by its azimuth
+            # high ranges of every sweep measured so far (the Look grows with every level),
+            # by its azimuth; the trigger stays the pre-scan's
+            weight = np.abs(look.x_out[:, 2]) * look.brtf
+            order = np.argsort(look.sweep, kind="stable")
+            bounds = np.flatnonzero(np.diff(look.sweep[order])) + 1
             ranges: dict[float, list[tuple[float, float]]] = {}
-            for k in np.unique(look.sweep):
-                m = look.sweep == k
+            for m in np.split(order, bounds):
                 az = float(np.round(np.median(look.azimuth_deg[m]), 6))
                 ranges.setdefault(az, []).extend(
                     high_ranges(look.elevation_deg[m], weight[m], trigger, self.criterion))
