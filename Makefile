@@ -11,7 +11,7 @@ FUZZ_SECONDS ?= 60
 # small threaded BLAS calls stall on a loaded 2-core machine (scipy Delaunay.transform: 8 s vs 16 ms)
 export OPENBLAS_NUM_THREADS := 1
 
-.PHONY: demo test venv sil firmware firmware-tests fuzz pytest deps bench docs check-docs clean
+.PHONY: demo test venv sil firmware firmware-tests fuzz pytest deps bench bench-report docs check-docs clean
 
 # --- set-up -------------------------------------------------------------------------------
 deps:
@@ -57,6 +57,37 @@ check-docs: venv
 
 test: deps venv check-docs firmware-tests sil firmware pytest fuzz
 	@echo "make test: all suites passed"
+
+# --- benchmarks (issue 7) ------------------------------------------------------------------
+# `make bench` runs every study (bench/<study>.py -> bench/results/<name>.json and .png), then
+# regenerates docs/benchmarks.md from the JSON files.  A study that fails does not stop the
+# others; make bench fails at the end naming it.  BENCH_QUICK=1 passes --quick to every
+# study (a smoke run: its figures are not the study's); BENCH_STUDIES picks a subset.
+BENCH_STUDIES ?= throughput registration speed_vs_error tau_coverage reduction_scaling sim_speed
+BENCH_QUICK ?=
+BENCH_FLAGS := $(if $(filter-out 0 no false,$(BENCH_QUICK)),--quick)
+
+bench: sil
+	@failed=""; t_all=$$(date +%s); \
+	for s in $(BENCH_STUDIES); do \
+	  if [ ! -f bench/$$s.py ]; then \
+	    echo "=== bench: bench/$$s.py does not exist"; failed="$$failed $$s(missing)"; continue; \
+	  fi; \
+	  echo "=== bench: $$s $(BENCH_FLAGS)"; t0=$$(date +%s); \
+	  if $(PY) bench/$$s.py $(BENCH_FLAGS); then \
+	    echo "=== bench: $$s done in $$(( $$(date +%s) - t0 )) s"; \
+	  else \
+	    echo "=== bench: $$s FAILED (exit $$?) after $$(( $$(date +%s) - t0 )) s"; failed="$$failed $$s"; \
+	  fi; \
+	done; \
+	$(PY) bench/report.py || failed="$$failed report"; \
+	echo "=== bench: $$(( $$(date +%s) - t_all )) s in all"; \
+	if [ -n "$$failed" ]; then echo "make bench: failed:$$failed"; exit 1; fi; \
+	echo "make bench: every study ran; docs/benchmarks.md regenerated"
+
+# docs/benchmarks.md from the results already in bench/results, without running anything
+bench-report: venv
+	$(PY) bench/report.py
 
 # --- main job ---------------------------------------------------------------------------
 demo: sil
