@@ -107,13 +107,16 @@ def fmt(v, sig: int = 4) -> str:
     if isinstance(v, float):
         if math.isnan(v) or math.isinf(v):
             return str(v)
+        v = float(f"{v:.{sig}g}")  # rounded first, so that 999999.5 is 1e6 and 9.9996e-4 is 0.001
         if v == 0:
             return "0"
         if v == int(v) and abs(v) < 1e6:
             return str(int(v))
         a = abs(v)
         if a < 1e-3 or a >= 1e6:
-            return f"{v:.{sig - 1}e}".replace("e-0", "e-").replace("e+0", "e").replace("e+", "e")
+            mant, exp = f"{v:.{sig - 1}e}".split("e")
+            mant = mant.rstrip("0").rstrip(".") if "." in mant else mant
+            return f"{mant}e{int(exp)}"
         return f"{v:.{sig}g}"
     if isinstance(v, (list, tuple)):
         return ", ".join(fmt(x, sig) for x in v[:6]) + (f", ... ({len(v)})" if len(v) > 6 else "")

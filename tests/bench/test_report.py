@@ -121,3 +121,20 @@ def test_number_format(report):
     assert report.fmt(1234567.0) == "1.235e6"
     assert report.fmt(3.0) == "3" and report.fmt(None) == "-" and report.fmt(True) == "yes"
     assert report.fmt(0.123456789) == "0.1235"
+
+
+def test_coverage_per_sample_table(tmp_path, report):
+    write(tmp_path, "coverage", {
+        "title": "Coverage", "target": "93-97 %", "target_met": False, "quick": True,
+        "target_met_per_sample": {"lambert": True, "clear": False},
+        "summary": {"lambert": {"runs": 100, "failed": 0, "truth": 0.812345, "coverage_2sigma": 0.95,
+                                "coverage_sigma": 0.0218, "pull_rms": 1.02,
+                                "term_median": {"sigma_statistical": 1.2e-4}},
+                    "clear": {"runs": 100, "failed": 100}}})
+    text = report.render(tmp_path, tmp_path)
+    s = section(text, "## 4. Coverage")
+    assert "| lambert | 100 | 0 | 0.8123 | 95 | 2.18 | 1.02 |" in s
+    assert "| clear | 100 | 100 | - | - | - | - |" in s
+    assert "Per sample: lambert met, clear not met." in s
+    assert "within 2 sigma: lambert 95 %." in s and "Cause: quick run" in s
+    assert "| lambert | 1.2e-4 |" in s
