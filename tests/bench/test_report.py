@@ -138,3 +138,11 @@ def test_coverage_per_sample_table(tmp_path, report):
     assert "Per sample: lambert met, clear not met." in s
     assert "within 2 sigma: lambert 95 %." in s and "Cause: quick run" in s
     assert "| lambert | 1.2e-4 |" in s
+
+
+def test_committed_page_is_generated_from_the_committed_results(report):
+    """docs/benchmarks.md is what bench/report.py makes of bench/results: regenerate it
+    (`make bench-report`) whenever a results file changes."""
+    page = REPO / "docs" / "benchmarks.md"
+    assert page.read_text() == report.render(REPO / "bench" / "results", page.parent), \
+        "docs/benchmarks.md is stale: run `make bench-report`"
