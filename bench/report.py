@@ -346,7 +346,7 @@ def section(name: str, script: str, number, default_title: str, path: pathlib.Pa
         out += [f"Configuration: {d.get('configuration') or d.get('description')}", ""]
     out += stamp_lines(d) + [""]
     figures = key_figures(name, d)
-    shown_tables = 0
+    shown, fallback = set(), name not in TABLES
     for heading, where, spec in TABLES.get(name, []):
         key_name, columns = ("key", spec) if isinstance(spec, list) else (spec.get("key_name", "key"), spec["columns"])
         recs = _records(d, where, key_name)
@@ -355,15 +355,17 @@ def section(name: str, script: str, number, default_title: str, path: pathlib.Pa
                 out += [f"*{heading}: `{where}` is empty or not a table.*", ""]
             else:
                 out += [f"*{heading}: `{where}` missing from the results file.*", ""]
+            fallback = True
             continue
+        shown.add(where)
         if isinstance(d.get(where), dict):
             columns = [key_name] + list(columns)
         out += [f"### {heading}", ""] + table_of(recs, columns) + [""]
-        shown_tables += 1
-    if name not in TABLES:
+    if fallback:  # a study without a TABLES entry, or one whose file has other tables than expected
         for k, recs in generic_tables(d):
+            if k in shown:
+                continue
             out += [f"### {k}", ""] + table_of(recs, generic_columns(recs)) + [""]
-            shown_tables += 1
     if figures:
         out += ["### Key figures", ""] + md_table(["", "value"], [[f"`{k}`", cell(v)] for k, v in figures]) + [""]
     plot = d.get("plot") or f"{path.stem}.png"

@@ -50,8 +50,9 @@ def page(tmp_path, report):
         "targets": {"honeycomb_fifth": {"met": False, "measured": "0.31 of the uniform rig time",
                                         "cause": "the peak raster dominates"},
                     "aerogel_60s": {"met": True, "measured": "41 s", "cause": ""}}})
-    # partial: no target, no stamp, no rows
-    (res / "sim_speed.json").write_text(json.dumps({"study": "sim_speed", "title": "Simulator speed"}))
+    # partial: no target, no stamp, its runs under another key than the report expects
+    (res / "sim_speed.json").write_text(json.dumps({"study": "sim_speed", "title": "Simulator speed",
+                                                    "results": [{"sample": "aerogel", "wall_s": 3.75321}]}))
     (res / "reduction_scaling.json").write_text("{not json")
     write(res, "extra_study", {"title": "An extra study", "target": "t", "target_met": True,
                                "points": [{"n": 10, "time_s": 0.123456789, "nested": {"a": 1}}]})
@@ -106,6 +107,7 @@ def test_missing_partial_and_unreadable_studies_are_named(page):
     assert "**Target met: not stated**" in s
     assert "lacks: target, target_met, date, commit, machine" in s
     assert "`runs` missing from the results file" in s
+    assert "### results" in s and "| aerogel | 3.753 |" in s  # the generic fallback
     summary = page[:page.index("\n## ")]
     assert "| 4 | Uncertainty that means what it says | not run yet |" in summary
     assert "| 1 | Acquisition throughput over classic CAN at 1 Mbit/s | not met |" in summary
