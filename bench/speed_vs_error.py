@@ -46,12 +46,14 @@ from gonio.scan.strategy import Look  # noqa: E402
 
 CASES = [("lambert", 0.0), ("aerogel", 0.0), ("aerogel", 30.0), ("aerogel", 60.0), ("polymer", 0.0),
          ("clear", 0.0), ("honeycomb", 30.0), ("lamella", 30.0)]
+# the 1995 scheme with one level of fine strips: its second level (fine-fine, 4 strips per gap
+# again) spends 10,800 s of rig time and 5e6 points on a broad aerogel lobe
 STRATEGIES = [
     ("uniform 10", "uniform", {"spacing_deg": 10.0}),
     ("uniform 5", "uniform", {"spacing_deg": 5.0}),
     ("uniform 2", "uniform", {"spacing_deg": 2.0}),
-    ("adaptive 5 %", "adaptive", {"threshold": 0.05}),
-    ("adaptive 1 %", "adaptive", {"threshold": 0.01}),
+    ("adaptive 5 %", "adaptive", {"threshold": 0.05, "depth": 1, "rate_hz": 500}),
+    ("adaptive 1 %", "adaptive", {"threshold": 0.01, "depth": 1, "rate_hz": 500}),
     ("refine", "refine", {}),
 ]
 # where uniform at 2 deg is still far from 1 %, finer grids find the rig time it needs

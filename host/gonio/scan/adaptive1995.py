@@ -17,6 +17,8 @@ import numpy as np
 from .plan import Plan, Sweep
 from .strategy import Incidence, Look, Strategy, max_elevation_deg, transmission_azimuths_deg
 
+NOISE_FLOOR_SIGMAS = 5.0
+
 
 def high_ranges(el_deg: np.ndarray, value: np.ndarray, threshold: float, criterion: str) -> list[tuple[float, float]]:
     """Elevation intervals of one sweep where the trigger fires, widened to the first
@@ -98,6 +100,12 @@ class Adaptive1995(Strategy):
             trigger = self.threshold * (max(slopes) if slopes else 0.0)
         else:
             trigger = self.threshold * float(np.max(weight)) if len(weight) else 0.0
+        # A trigger must stand above the noise: when the pre-scan saw nothing (it passed
+        # beside a delta-like peak), a fraction of its largest noise spike marks noise
+        # everywhere as "high" and the fine scan covers the hemisphere in fragments
+        # (18,000 s of rig time on clear glass).  5 sigma of the median point is the floor.
+        if len(weight):
+            trigger = max(trigger, NOISE_FLOOR_SIGMAS * float(np.median(np.abs(look.x_out[:, 2]) * look.sigma)))
         level_az = np.sort(azimuths)
         spacing = self.spacing
         for level in range(1, self.depth + 1):
