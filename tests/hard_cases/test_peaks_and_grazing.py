@@ -1,0 +1,118 @@
+"""Hard cases of issue 7 measured end to end on the simulated rig (gonio.measure.measure
+through `sim?...`, gonio.reduce.pipeline.reduce_run), against the simulator's truth
+(gonio_sim.truth): a delta-like peak narrower than the detector aperture (clear glass;
+the honeycomb's thin ring) and incidence at 85 deg.
+
+Where each hard case of the issue is covered:
+
+* theta_in up to 85 deg: here, test_theta_in_85_end_to_end (Lambertian diffuser and
+  clear glass); the integration rule alone at 85 deg: tests/host/test_sphere_tau.py::
+  test_data_to_85_deg_lambertian_band_is_detected_and_corrected_within_its_sigma and
+  ::test_grazing_lobe_of_theta_in_85_is_integrated_within_its_budget.
+* points exactly at the pole and on the equator, repeated and nearly repeated
+  directions, a hemisphere with a missing grazing band: tests/hard_cases/
+  test_hard_directions.py (all four tests); also tests/host/test_sphere_tau.py::
+  test_repeated_and_nearly_repeated_directions_are_merged_before_integration and
+  ::test_missing_band_of_cos_lobes_is_covered_by_its_stated_sigma.
+* seven decades in one sweep, gain switches in the middle of a peak: tests/hard_cases/
+  test_dynamic_range.py::test_no_step_at_any_gain_switch_across_seven_decades; the
+  settling flag after every switch: tests/firmware/test_settling_flag.py.
+* a delta-like peak narrower than the aperture: here, test_delta_like_peak_tau_and_position
+  (clear glass, honeycomb); the integration rule alone: tests/host/test_sphere_tau.py::
+  test_narrow_peak_needs_the_fine_cap_5_deg_grid_is_off_by_tens_of_percent and
+  tests/hard_cases/test_hard_directions.py::
+  test_folded_boundary_around_a_delta_like_peak_keeps_the_band_estimate_finite_and_right.
+* fits near degenerate parameters: tests/host/test_fit_per_incidence.py::
+  test_a_vanishing_lobe_fixes_its_width_and_tilt_and_says_so, ::test_a_lobe_at_the_normal_
+  converges_and_reports_the_correlation_with_the_cosine_term, ::test_a_gaussian_lobe_on_
+  the_normal_has_no_undetermined_azimuth, ::test_bad_data_is_refused_with_a_reason; what
+  reaches a file: tests/hard_cases/test_degenerate_fit_files.py.
+* dark-subtracted values below zero near the noise floor keep the integral unbiased:
+  tests/host/test_sphere_tau.py::test_negative_values_near_the_noise_floor_keep_tau_unbiased
+  (the integral, 200 noisy copies); no end-to-end version on the rig.
+"""
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gonio.reduce.pipeline import reduce_run
+from gonio.scan.uniform import Uniform
+from gonio_sim import truth
+
+from .rigrun import angle_deg, measure_run
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from bench.uniform_peak import UniformWithPeakRaster  # noqa: E402
+
+
+def _tau_line(inc, true):
+    b = inc.tau
+    return (f"tau {b.value:.5f} +- {b.sigma:.5f} (discretisation {b.sigma_discretisation:.2e}, reference "
+            f"{b.sigma_reference:.2e}), truth {true:.5f}: {(b.value - true) / b.sigma:+.2f} sigma, "
+            f"{100 * (b.value / true - 1):+.3f} %")
+
+
+@pytest.mark.parametrize("sample", ["clear", "honeycomb"])
+def test_delta_like_peak_tau_and_position(tmp_path, sample):
+    # clear: a delta straight through (theta_out 150, phi_out 180), seen as the 0.5-deg
+    # instrument kernel; honeycomb: a ring of that width at theta_out 150, all azimuths.
+    # Uniform sweeps 10 deg apart plus a 0.1-deg raster over the straight-through direction.
+    theta_in = 30.0
+    raw = measure_run(tmp_path / f"{sample}.h5", sample, theta_in, UniformWithPeakRaster(spacing_deg=10.0), seed=1)
+    run, cal = reduce_run(raw)
+    inc = run.incidences[0]
+    b = inc.tau
+    true = truth.tau_dh(sample, theta_in)
+    assert np.isfinite(b.value) and np.isfinite(b.sigma) and b.sigma > 0
+    # registration: the brightest reduced point sits on the delta (clear) or on the ring
+    i = int(np.argmax(inc.brtf))
+    if sample == "clear":
+        off = angle_deg(inc.theta_out_deg[i], inc.phi_out_deg[i], 180.0 - theta_in, 180.0)
+        top = inc.brtf > 0.5 * inc.brtf[i]
+        w = inc.brtf[top]
+        centroid = [np.sum(w * inc.theta_out_deg[top]) / w.sum(), np.sum(w * inc.phi_out_deg[top]) / w.sum()]
+        c_off = angle_deg(centroid[0], centroid[1], 180.0 - theta_in, 180.0)
+        assert off < 0.05 and c_off < 0.05, f"peak {off:.4f} deg, centroid {c_off:.4f} deg from straight through"
+    else:
+        top = inc.brtf > 0.5 * inc.brtf[i]
+        ring = np.sum(inc.brtf[top] * inc.theta_out_deg[top]) / np.sum(inc.brtf[top])
+        assert abs(inc.theta_out_deg[i] - (180.0 - theta_in)) < 0.05 and abs(ring - (180.0 - theta_in)) < 0.05, (
+            f"ring at theta_out {ring:.4f} deg (brightest point {inc.theta_out_deg[i]:.4f}), expected {180 - theta_in}")
+    # within 2 sigma (an honest sigma is exceeded by chance a third of the time) and 1 %
+    assert abs(b.value - true) <= 2.0 * b.sigma and abs(b.value / true - 1) < 0.01, f"{sample}: {_tau_line(inc, true)}"
+
+
+STEADY_LAMP = {"arc_jump_interval_s": 1e7}   # no arc jump within the run (drift and flicker stay)
+
+
+@pytest.mark.parametrize("sample, lamp", [("lambert", {}), ("lambert", STEADY_LAMP), ("clear", {})],
+                         ids=["lambert", "lambert-steady-lamp", "clear"])
+def test_theta_in_85_end_to_end(tmp_path, sample, lamp):
+    theta_in = 85.0
+    plan = Uniform(spacing_deg=10.0, velocity_deg_s=30.0, rate_hz=200) if sample == "lambert" \
+        else UniformWithPeakRaster(spacing_deg=15.0)
+    raw = measure_run(tmp_path / f"{sample}85.h5", sample, theta_in, plan, seed=1, **lamp)
+    run, cal = reduce_run(raw)
+    inc = run.incidences[0]
+    b = inc.tau
+    true = truth.tau_dh(sample, theta_in)
+    assert np.isfinite(b.value) and np.isfinite(b.sigma) and 0 < b.sigma < 0.01 * true
+    assert abs(b.value - true) <= 2.0 * b.sigma, f"{sample}: {_tau_line(inc, true)}"
+    straight = angle_deg(inc.theta_out_deg, inc.phi_out_deg, 180.0 - theta_in, 180.0)
+    if sample == "clear":
+        # the transmitted beam, 5 deg above the sample plane, where the map has its maximum
+        i = int(np.argmax(inc.brtf))
+        assert straight[i] < 0.05, f"maximum {straight[i]:.4f} deg from theta_out {180 - theta_in}, phi_out 180"
+        assert truth.singular_parts(sample, theta_in)[0]["theta_out_deg"] == pytest.approx(180.0 - theta_in)
+    elif lamp:
+        # around the straight-through direction, 5 deg above the sample plane, the map
+        # is the diffuser's 1/pi seen through the instrument.  (With arc jumps the map
+        # near grazing is off by up to ~1 %, varying with azimuth: a jump moves the
+        # footprint, which the closing reference at normal incidence cannot see.)
+        near = (straight < 10.0) & (np.abs(np.cos(np.radians(inc.theta_out_deg))) > 0.05)
+        assert near.sum() > 100
+        t = truth.instrument_brtf(sample, theta_in, 0.0, inc.theta_out_deg[near], inc.phi_out_deg[near])
+        r = inc.brtf[near] / t
+        assert abs(np.median(r) - 1.0) < 1e-3, f"median reduced / truth near straight through: {np.median(r):.5f}"
