@@ -76,12 +76,6 @@ def _edge_frame(tri: HemisphereTriangulation):
     return p1, p2, phi1, dphi
 
 
-def _triangle_linear_forms(tri: HemisphereTriangulation, t: np.ndarray):
-    """Cofactor vectors m_k of triangles t: lambda_k(x) = m_k.x / sum_j m_j.x."""
-    a, b, c = (tri.vertices[tri.triangles[t, k]] for k in range(3))
-    return np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=1)  # (R, 3, 3)
-
-
 def _band(tri, p1, p2, phi1, dphi):
     n = len(tri.vertices)
     nsub = np.maximum(1, np.ceil(np.abs(dphi) / _NODE_STEP_RAD).astype(int))
@@ -106,12 +100,19 @@ def _band(tri, p1, p2, phi1, dphi):
     sa, ca = np.sin(alpha_b), np.cos(alpha_b)
     bpt = np.stack([sa * np.cos(phi), sa * np.sin(phi), ca], axis=1)
     e_alpha = np.stack([ca * np.cos(phi), ca * np.sin(phi), -sa], axis=1)
-    t = tri.boundary_triangles[edge]
-    m = _triangle_linear_forms(tri, t)               # (R, 3, 3)
-    hb = np.einsum("rk,rk->r", m.sum(axis=1), bpt)
-    lam_b = np.einsum("rjk,rk->rj", m, bpt) / hb[:, None]   # value weights at the boundary point
+    # The boundary point lies on its edge, where the linear interpolant depends on the
+    # edge's two vertices only: x = mu1 p1 + mu2 p2 (gnomonic weights, lambda = mu / sum mu).
+    # (Through the boundary triangle's cofactors, m_k.x / sum m_j.x, the weights blew up on
+    # slivers -- three points of one sweep's end, collinear on its great circle -- to
+    # |lambda| ~ 500 with sums off by 30: the band of a Lambertian at theta_in 85 came out
+    # 6 % high or 1 % low depending on one sample.)
+    c12 = np.cross(p1[edge], p2[edge])
+    mu1 = np.einsum("rk,rk->r", np.cross(bpt, p2[edge]), c12)
+    mu2 = np.einsum("rk,rk->r", np.cross(p1[edge], bpt), c12)
+    lam_b = np.stack([mu1, mu2, np.zeros_like(mu1)], axis=1) / (mu1 + mu2)[:, None]  # value weights at the boundary point
     w0 = lam_b * (0.5 * ca * ca * wphi)[:, None]
-    verts = tri.triangles[t]
+    e = tri.boundary_edges[edge]
+    verts = np.stack([e[:, 0], e[:, 1], e[:, 0]], axis=1)   # the third weight is 0
     weights = np.bincount(verts.ravel(), weights=w0.ravel(), minlength=n)
     # inner point of the secant: delta = band width inward along the meridian (not past the pole)
     delta = np.clip(0.5 * np.pi - alpha_b, _MIN_SECANT_RAD, None)
