@@ -80,7 +80,12 @@ def test_delta_like_peak_tau_and_position(tmp_path, sample):
         ring = np.sum(inc.brtf[top] * inc.theta_out_deg[top]) / np.sum(inc.brtf[top])
         assert abs(inc.theta_out_deg[i] - (180.0 - theta_in)) < 0.05 and abs(ring - (180.0 - theta_in)) < 0.05, (
             f"ring at theta_out {ring:.4f} deg (brightest point {inc.theta_out_deg[i]:.4f}), expected {180 - theta_in}")
-    # within 2 sigma (an honest sigma is exceeded by chance a third of the time) and 1 %
+    # within 2 sigma (an honest sigma is exceeded by chance a third of the time) and 1 %.
+    # (When written: clear -0.066 %, -1.4 sigma, from an arc jump the closing reference
+    # sees; honeycomb +17 %, +3.1 sigma: the reduced values match the instrument truth
+    # point by point (median ratio 1.002), but the trapezoid rule over sweeps that cross
+    # the 0.5-deg ring integrates the truth itself at those directions to +13 % even with
+    # sweeps 2 deg apart, and sigma_discretisation = |quadratic - trapezoid| is 1.3e-2.)
     assert abs(b.value - true) <= 2.0 * b.sigma and abs(b.value / true - 1) < 0.01, f"{sample}: {_tau_line(inc, true)}"
 
 
@@ -99,6 +104,11 @@ def test_theta_in_85_end_to_end(tmp_path, sample, lamp):
     b = inc.tau
     true = truth.tau_dh(sample, theta_in)
     assert np.isfinite(b.value) and np.isfinite(b.sigma) and 0 < b.sigma < 0.01 * true
+    # (When written, lambert with a steady lamp: -0.033 %, -4.3 sigma.  The simulator's own
+    # instrument-averaged BRTF of the diffuser at theta_in 85 is 3.5e-4 below 1/pi
+    # everywhere -- the parallax of the 11x elongated footprint lowers |cos| of the exit
+    # rays -- and the budget has no term for it; with arc jumps the lamp term, 5e-4,
+    # covers it.)
     assert abs(b.value - true) <= 2.0 * b.sigma, f"{sample}: {_tau_line(inc, true)}"
     straight = angle_deg(inc.theta_out_deg, inc.phi_out_deg, 180.0 - theta_in, 180.0)
     if sample == "clear":
