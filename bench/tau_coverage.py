@@ -9,9 +9,10 @@ chosen to be cheap enough for 100 seeds per sample on two cores (~15 s per run):
   incidence   theta_in 0 (phi_in 90 for the lamella, its slats across the beam)
   run         dark, reference beam (finder, 0.1-deg raster), lag passes, the sample,
               a closing reference (0.2-deg raster), all at 2000 samples/s
-  plan        bench/uniform_peak.py: uniform elevation sweeps 10 deg apart at 30 deg/s
-              and 200 samples/s over the transmission hemisphere, plus the reference
-              beam's raster (0.1 deg, +-1.5 deg, 5 deg/s, 2000 samples/s) over -x_in
+  plan        the project's strategy, refine, with its defaults (--plan uniform-peak for
+              bench/uniform_peak.py: uniform sweeps 10 deg apart plus a 0.1-deg raster
+              over -x_in, cheaper, but blind to a honeycomb's ring and a lamella's band
+              between its sweeps: an error bar cannot cover light the plan never saw)
 
 Per sample: the coverage with its binomial sigma, the pulls z = error / sigma (their
 mean and rms: an honest budget has rms ~1), which budget term dominates, and the
@@ -33,18 +34,19 @@ from stamp import REPO, RESULTS, write_result
 
 SAMPLES = ("lambert", "aerogel", "polymer", "clear", "honeycomb", "lamella")
 PHI_IN = {"lamella": 90.0}
-# the plan misses the lamella's band (1.5 deg wide, between the sweeps) in every run, the
-# same way: 20 runs show that; the seeds are for the samples the plan resolves
-MAX_SEEDS = {"lamella": 20}
+PLANS = ("refine", "uniform-peak")
 TERMS = ("sigma_statistical", "sigma_reference", "sigma_discretisation", "sigma_missing")
 
 
 def one_run(job) -> dict:
-    sample, seed = job
+    sample, seed, plan = job
     from simrun import measure_and_reduce
     from uniform_peak import UniformWithPeakRaster
+
+    from gonio.scan.refine import Refine
+    strategy = Refine() if plan == "refine" else UniformWithPeakRaster()
     try:
-        return measure_and_reduce(sample, 0.0, PHI_IN.get(sample, 0.0), seed, UniformWithPeakRaster())
+        return measure_and_reduce(sample, 0.0, PHI_IN.get(sample, 0.0), seed, strategy)
     except Exception as e:  # a failed run is a result too: it is counted and shown
         return {"sample": sample, "seed": seed, "failed": f"{type(e).__name__}: {e}"}
 
@@ -114,10 +116,11 @@ def main(argv=None) -> int:
     ap.add_argument("--samples", default=",".join(SAMPLES))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="10 seeds per sample")
+    ap.add_argument("--plan", choices=PLANS, default="refine")
     args = ap.parse_args(argv)
     seeds = 10 if args.quick else args.seeds
     samples = [s for s in args.samples.split(",") if s]
-    jobs = [(s, k) for s in samples for k in range(min(seeds, MAX_SEEDS.get(s, seeds)))]
+    jobs = [(s, k, args.plan) for s in samples for k in range(seeds)]
     by_sample = {s: [] for s in samples}
     t0 = time.perf_counter()
     ctx = multiprocessing.get_context("spawn")
@@ -150,8 +153,9 @@ def main(argv=None) -> int:
         "target_met": bool(all(in_band.values())), "target_met_per_sample": in_band,
         "quick": bool(args.quick), "seeds": seeds, "wall_s": time.perf_counter() - t0,
         "configuration": "theta_in 0 (lamella phi_in 90); dark, reference, lag passes, closing reference at "
-                         "2000 samples/s; plan uniform 10 deg at 30 deg/s, 200 samples/s + 0.1-deg raster of "
-                         "+-1.5 deg over -x_in at 5 deg/s, 2000 samples/s (bench/uniform_peak.py)",
+                         "2000 samples/s; plan " + ("refine (defaults)" if args.plan == "refine" else
+                         "uniform 10 deg at 30 deg/s, 200 samples/s + 0.1-deg raster of +-1.5 deg over -x_in "
+                         "at 5 deg/s, 2000 samples/s (bench/uniform_peak.py)"), "plan": args.plan,
         "summary": summary, "runs": by_sample, "plot": png.name})
     print(f"wrote {out.relative_to(REPO)} and {png.relative_to(REPO)}")
     return 0

@@ -118,6 +118,10 @@ def test_folded_boundary_around_a_delta_like_peak_keeps_the_band_estimate_finite
     # the band holds only dark noise: its estimate and uncertainty are of the noise's size
     unmeasured_sr = band.projected_solid_angle_sr
     assert abs(band.estimate) < 1e-5 and band.sigma < 1e-5, (band.estimate, band.sigma)
-    assert unmeasured_sr < 0.01
+    # what the sweeps leave out, projected: the two lunes between the grazing great
+    # circle (lab azimuth 90 and 270) and the outermost sweeps (95, 265),
+    # 2 * (pi/2) * (1 - cos 5 deg) = 0.01196 sr, plus the caps beyond elevation 87 deg (2e-4)
+    lunes = np.pi * (1.0 - np.cos(np.radians(5.0)))
+    assert lunes <= unmeasured_sr < lunes + 5e-4, unmeasured_sr
     truth = 0.9 * (1 - np.exp(-0.5 * (np.pi / 2 / width) ** 2))
     assert abs(b.value - truth) <= 2 * b.sigma and abs(b.value - truth) < 2e-3 * truth

@@ -28,5 +28,13 @@ def test_ideal_rig_reproduces_the_instrument_averaged_truth(tmp_path):
     t = truth.instrument_brtf("aerogel", 30.0, 0.0, inc.theta_out_deg[keep], inc.phi_out_deg[keep])
     r = inc.brtf[keep] / t - 1.0
     assert keep.sum() > 20000
-    assert np.median(np.abs(r)) < 1e-5, f"median |ratio - 1| = {np.median(np.abs(r)):.2e}"
-    assert np.max(np.abs(r)) < 5e-5, f"max |ratio - 1| = {np.max(np.abs(r)):.2e}"
+    # The gains are exact on the ideal rig, but the host calibrates their ratios on the
+    # run from every auto-ranging switch, with an uncertainty (a few 1e-4 for the top
+    # stages, whose switches are few); its corrections must agree with 1 within 3 of
+    # their sigmas, and the points may be off by the largest of them -- no more.
+    g = cal.gains
+    dev = np.abs(np.asarray(g.correction) - 1.0)
+    assert np.all(dev <= 3.0 * np.asarray(g.sigma_rel) + 1e-6), (g.correction, g.sigma_rel)
+    tol = 1e-5 + float(dev.max())
+    assert np.median(np.abs(r)) < tol, f"median |ratio - 1| = {np.median(np.abs(r)):.2e}, gain corrections {dev.max():.1e}"
+    assert np.max(np.abs(r)) < tol + 4e-5, f"max |ratio - 1| = {np.max(np.abs(r)):.2e}"
