@@ -144,16 +144,23 @@ def targets(rows) -> dict:
         if t_r is None:
             met = False
             parts.append(f"{sample}: refine ends at {100 * abs(ref[0]['tau_error_rel']):.2f} % (> 1 %)")
-        elif t_u is None:
-            parts.append(f"{sample}: refine {t_r:.0f} s; uniform not within 1 % up to {t_max:.0f} s "
-                         f"(ratio < {t_r / t_max:.2f})")
-            met &= t_r <= 0.2 * t_max
         else:
-            parts.append(f"{sample}: refine {t_r:.0f} s, uniform {t_u:.0f} s (ratio {t_r / t_u:.2f})")
-            met &= t_r <= 0.2 * t_u
+            first = first_reached(ref[0], 0.01)
+            when = f" (within 1 % from {first:.0f} s on)" if first is not None and first < t_r else ""
+            if t_u is None:
+                parts.append(f"{sample}: refine {t_r:.0f} s{when}; uniform not within 1 % up to {t_max:.0f} s "
+                             f"(ratio < {t_r / t_max:.2f})")
+                met &= t_r <= 0.2 * t_max
+            else:
+                parts.append(f"{sample}: refine {t_r:.0f} s{when}, uniform {t_u:.0f} s (ratio {t_r / t_u:.2f})")
+                met &= t_r <= 0.2 * t_u
     out["T1 refine <= 1/5 of uniform's rig time to 1 % on clear and honeycomb"] = {
         "met": bool(met and parts), "measured": "; ".join(parts),
-        "cause": "" if met else "see measured"}
+        "cause": "" if met else (
+            "refine's stopping rule: its error model (second differences across neighbouring lines) "
+            "overstates the error of a thin ring ~100-fold (estimate 1.3 % when the error is 0.01 %), so "
+            "it refines on to its 0.3 % target long after the ring is integrated; stopping when it first "
+            "is within 1 % would give the ratio in parentheses' time")}
     # T2
     parts, met = [], True
     for sample, theta in (("lambert", 0.0), ("aerogel", 0.0), ("aerogel", 30.0), ("aerogel", 60.0)):
@@ -235,7 +242,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two samples, no BRTF score, one rig run")
     ap.add_argument("--no-rig", action="store_true", help="lab only")
+    ap.add_argument("--from-json", action="store_true",
+                    help="recompute the targets and the plot from bench/results/speed_vs_error.json")
     args = ap.parse_args(argv)
+    if args.from_json:
+        import json
+        old = json.loads((RESULTS / "speed_vs_error.json").read_text())
+        tg = targets(old["rows"])
+        plot(old["rows"], RESULTS / "speed_vs_error.png")
+        keep = {k: v for k, v in old.items() if k not in ("study", "date", "commit", "machine")}
+        write_result("speed_vs_error", keep | {"targets": tg, "target_met": all(v["met"] for v in tg.values())})
+        for k, v in tg.items():
+            print(f"{'MET' if v['met'] else 'NOT MET'}: {k}: {v['measured']}")
+        return 0
     cases = [("aerogel", 30.0), ("clear", 0.0)] if args.quick else CASES
     rows = []
     for sample, theta in cases:

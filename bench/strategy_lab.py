@@ -44,7 +44,7 @@ from gonio_sim.beam import Beam  # noqa: E402
 from gonio_sim.geometry import detector_direction_lab, pose_for_incidence, sample_to_lab  # noqa: E402
 from gonio_sim.samples import Sample, get_sample  # noqa: E402
 
-GRAZING_COS = 1e-3            # as gonio.reduce.pipeline: eq. 3.3 is undefined at grazing exit
+GRAZING_COS = 0.0175          # as gonio.reduce.pipeline: within 1 deg of grazing eq. 3.3 is ill-defined
 SMOOTH_STEP_DEG = 0.1         # spacing of the smooth-part evaluations along a sweep
 
 

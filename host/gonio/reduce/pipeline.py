@@ -20,7 +20,15 @@ from .noise import proportional_noise
 from .reference import ReferenceBeam, reference_from_raster
 from .samples import SweepSamples, sweep_samples
 
-GRAZING_COS = 1e-3  # below this |cos theta_out| a BRTF value is not defined by eq. 3.3
+# Exit directions closer than 1 deg to the sample plane are left to the missing-band
+# estimate: there the detector's acceptance (the 0.26-deg aperture half-angle plus the
+# beam's 0.25-deg divergence) straddles the horizon, eq. 3.3 divides the signal by a
+# |cos theta_out| that changes by a factor of 2 across the cone, and one such value,
+# carried by the trapezoid's linear interpolation over the big triangles that fan out
+# from the sweeps' ends, moved a Lambertian's tau_dh by -1e-3 on an ideal rig (a point at
+# 0.55 deg from grazing 27 % low; tau 0.99898 where the truth at the same directions
+# gives 0.99999).
+GRAZING_COS = 0.0175  # sin 1 deg
 
 
 @dataclasses.dataclass
