@@ -203,6 +203,7 @@ def plot(rows, path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     cases = list(dict.fromkeys((r["sample"], r["theta_in_deg"]) for r in rows if r["rig"] == "lab"))
     ncol = 4
     nrow = math.ceil(len(cases) / ncol)
@@ -225,6 +226,7 @@ def plot(rows, path) -> None:
                         marker=marker, color=color, mfc="none", ms=11, ls="none")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.axhline(0.01, color="grey", lw=0.6, ls=":")
         ax.set_title(f"{sample}, theta_in {theta:g}", fontsize=9)
         ax.set_xlabel("rig time (s)", fontsize=8)
@@ -242,6 +244,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two samples, no BRTF score, one rig run")
     ap.add_argument("--no-rig", action="store_true", help="lab only")
+    ap.add_argument("--rig-only", action="store_true",
+                    help="keep the lab rows of bench/results/speed_vs_error.json, measure the rig subset again")
     ap.add_argument("--from-json", action="store_true",
                     help="recompute the targets and the plot from bench/results/speed_vs_error.json")
     args = ap.parse_args(argv)
@@ -257,6 +261,10 @@ def main(argv=None) -> int:
         return 0
     cases = [("aerogel", 30.0), ("clear", 0.0)] if args.quick else CASES
     rows = []
+    if args.rig_only:
+        import json
+        rows = [r for r in json.loads((RESULTS / "speed_vs_error.json").read_text())["rows"] if r["rig"] == "lab"]
+        cases = []
     for sample, theta in cases:
         plans = list(STRATEGIES) + [(f"uniform {s:g}", "uniform", {"spacing_deg": s})
                                     for s in ([] if args.quick else FINE_UNIFORM.get(sample, []))]
