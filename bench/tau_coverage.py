@@ -35,6 +35,20 @@ from stamp import REPO, RESULTS, write_result
 SAMPLES = ("lambert", "aerogel", "polymer", "clear", "honeycomb", "lamella")
 PHI_IN = {"lamella": 90.0}
 PLANS = ("refine", "uniform-peak")
+# What the runs outside the band were traced to (2026-12-14, plan refine, 30 seeds): a
+# statement of the diagnosis, with the runs that show it, reported beside the figures.
+DIAGNOSIS = (
+    "clear, honeycomb (a delta at theta_in 0) and lamella (a delta plus a band): ~1/3 of the seeds are "
+    "off by 0.7-7 % with sigma ~4e-4 -- an arc jump of the lamp during the incidence (mean interval 300 s, "
+    "the run lasts ~300 s) moves the beam's direction and profile between the passes that raster the "
+    "peak, and the merged passes no longer describe one beam; clear seed 26: +1.57 %, the same seed "
+    "with arc jumps off (arc_jump_interval_s=1e7): +0.06 % (1.5 sigma); keeping the settling-flagged "
+    "samples (+0.04 %) or nominal gains (+0.00 %) changes nothing.  The closing reference sees the power "
+    "(lamp_change 1e-4) but not a pointing change; the budget has no term for it -- a jump must be "
+    "detected from the reference cell and the passes after it re-measured (left for the fault-survival "
+    "work).  lambert and aerogel: 100 %, the budget conservative (pull rms 0.74 lambert); aerogel's pulls "
+    "centre on -0.9: refine's discretisation bias (-0.08 % in the lab too) is as large as its sigma.  "
+    "polymer 90 +- 5 %: pulls +1.2 mean, the same kind of bias.")
 TERMS = ("sigma_statistical", "sigma_reference", "sigma_discretisation", "sigma_missing")
 
 
@@ -156,6 +170,7 @@ def main(argv=None) -> int:
                          "2000 samples/s; plan " + ("refine (defaults)" if args.plan == "refine" else
                          "uniform 10 deg at 30 deg/s, 200 samples/s + 0.1-deg raster of +-1.5 deg over -x_in "
                          "at 5 deg/s, 2000 samples/s (bench/uniform_peak.py)"), "plan": args.plan,
+        "cause": DIAGNOSIS if args.plan == "refine" and not args.quick else "",
         "summary": summary, "runs": by_sample, "plot": png.name})
     print(f"wrote {out.relative_to(REPO)} and {png.relative_to(REPO)}")
     return 0

@@ -1,7 +1,8 @@
 """`make demo`: the main job on the simulated rig, end to end.
 
-Measures aerogel and honeycomb at theta_in 0, 30 and 60 deg (the two runs in parallel,
-one per core), reduces them, integrates tau_dh +- sigma, fits the aerogel with the
+Measures aerogel at theta_in 0, 30 and 60 deg and honeycomb at 0, 15 and 30 deg (the
+two runs in parallel, one per core; refine spends 8,100 s of rig time resolving the
+honeycomb's ring at 60 deg, too long for a demo), reduces them, integrates tau_dh +- sigma, fits the aerogel with the
 two-stage cosgauss model, writes every export, draws the plots, and writes
 demo-output/summary.md with each tau_dh beside the simulator's truth.  The truth comes
 from `gonio-sim truth --json`: the host never imports the simulator.
@@ -21,11 +22,10 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-SAMPLES = {  # sample -> (strategy, extra arguments): aerogel is smooth, honeycomb a sharp ring
-    "aerogel": ("uniform", ["--spacing", "8"]),
-    "honeycomb": ("refine", []),
+SAMPLES = {  # sample -> (strategy, extra arguments, incidences): aerogel is smooth, honeycomb a sharp ring
+    "aerogel": ("uniform", ["--spacing", "8"], "0,30,60"),
+    "honeycomb": ("refine", [], "0,15,30"),
 }
-THETAS = "0,30,60"
 
 
 def gonio(*args, capture=True) -> dict | None:
@@ -53,11 +53,13 @@ def main(argv=None) -> int:
     if out.exists():
         shutil.rmtree(out)
     out.mkdir(parents=True)
-    thetas = "30" if args.quick else THETAS
     t0 = time.monotonic()
-    print(f"== SIMULATED RIG (gonio_sim): measuring {', '.join(SAMPLES)} at theta_in {thetas} deg, in parallel")
+    plan = {s: ("30" if args.quick else th) for s, (_, _, th) in SAMPLES.items()}
+    print("== SIMULATED RIG (gonio_sim): measuring " + ", ".join(f"{s} at theta_in {plan[s]} deg" for s in SAMPLES)
+          + ", in parallel")
     procs = {}
-    for k, (sample, (strategy, extra)) in enumerate(SAMPLES.items()):
+    for k, (sample, (strategy, extra, _)) in enumerate(SAMPLES.items()):
+        thetas = plan[sample]
         log = open(out / f"{sample}_measure.log", "w")
         cmd = [sys.executable, "-m", "gonio.cli", "measure", "--sample", sample, "--theta-in", thetas,
                "--strategy", strategy, "--seed", str(k + 1), "-o", str(out / f"{sample}_raw.h5"), *extra]
