@@ -28,15 +28,10 @@ import time
 import can
 import canopen
 
+from sdo_axes import EDS, NODE, enable, home, move
 from stamp import REPO, RESULTS, write_result
 
-EDS = REPO / "protocol" / "gonio.eds"
-NODE = 0x10
 TARGET_S_PER_RIG_MINUTE = 10.0
-
-
-def axis_obj(n: int, local: int) -> int:
-    return local + 0x800 * (n - 1)
 
 
 class Stream(can.Listener):
@@ -58,39 +53,6 @@ class Stream(can.Listener):
             struct.unpack_from("<B", msg.data, 0)
         elif cid == 0x480 + NODE and msg.data[0] in (5, 6):
             self.done.set()
-
-
-def wait_bits(node, n: int, mask: int, timeout_s: float = 120.0) -> int:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        sw = node.sdo[axis_obj(n, 0x6041)].raw
-        if sw & mask == mask:
-            return sw
-    raise TimeoutError(f"axis {n}: statusword bits 0x{mask:04X} not set within {timeout_s} s")
-
-
-def enable(node, n: int) -> None:
-    for cw in (0x06, 0x07, 0x0F):
-        node.sdo[axis_obj(n, 0x6040)].raw = cw
-
-
-def home(node, n: int) -> None:
-    node.sdo[axis_obj(n, 0x6060)].raw = 6
-    node.sdo[axis_obj(n, 0x6040)].raw = 0x0F
-    node.sdo[axis_obj(n, 0x6040)].raw = 0x1F
-    sw = wait_bits(node, n, 0x0400)
-    node.sdo[axis_obj(n, 0x6040)].raw = 0x0F
-    if not sw & 0x1000:
-        raise RuntimeError(f"axis {n} did not home (statusword 0x{sw:04X})")
-    node.sdo[axis_obj(n, 0x6060)].raw = 1
-
-
-def move(node, n: int, target: int) -> None:
-    node.sdo[axis_obj(n, 0x607A)].raw = target
-    node.sdo[axis_obj(n, 0x6040)].raw = 0x1F
-    wait_bits(node, n, 0x1000)
-    node.sdo[axis_obj(n, 0x6040)].raw = 0x0F
-    wait_bits(node, n, 0x0400)
 
 
 class TimedConvert:

@@ -35,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from gonio.cli import eds_kinematics  # noqa: E402
 from gonio.geometry import axes_for_incidence  # noqa: E402
+from gonio.reduce.pipeline import GRAZING_COS  # noqa: E402  (the reduction's cut, so the lab keeps what it keeps)
 from gonio.scan.plan import Plan, Sweep, estimate_cost, run_up_deg, validate  # noqa: E402
 from gonio.scan.standard import lag_calibration_plan  # noqa: E402
 from gonio.scan.strategies import _STRATEGIES  # noqa: E402
@@ -44,7 +45,6 @@ from gonio_sim.beam import Beam  # noqa: E402
 from gonio_sim.geometry import detector_direction_lab, pose_for_incidence, sample_to_lab  # noqa: E402
 from gonio_sim.samples import Sample, get_sample  # noqa: E402
 
-GRAZING_COS = 0.0175          # as gonio.reduce.pipeline: within 1 deg of grazing eq. 3.3 is ill-defined
 SMOOTH_STEP_DEG = 0.1         # spacing of the smooth-part evaluations along a sweep
 
 

@@ -36,19 +36,14 @@ import can
 import canopen
 import numpy as np
 
+from sdo_axes import EDS, NODE, axis_obj, enable, home, move
 from stamp import REPO, RESULTS, write_result
 
 from gonio.driver.acquisition import BUS_BITRATE, BUS_SHARE, worst_case_frame_bits
 
-EDS = REPO / "protocol" / "gonio.eds"
-NODE = 0x10
 COB_A, COB_B = 0x180 + NODE, 0x280 + NODE
 SCAN_RATES = (2000, 2500, 3000, 3333, 3500, 3750, 4000, 4100, 4150, 4180, 4200, 4220, 4240, 4260, 4300, 4500, 5000)
 _channels = itertools.count()
-
-
-def axis_obj(n: int, local: int) -> int:
-    return local + 0x800 * (n - 1)
 
 
 class StreamCheck:
@@ -97,38 +92,13 @@ class StreamCheck:
                 self.sampled.append((can_id, bytes(data)))
 
 
-def wait_bits(node, n: int, mask: int, timeout_s: float = 120.0) -> int:
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        sw = node.sdo[axis_obj(n, 0x6041)].raw
-        if sw & mask == mask:
-            return sw
-    raise TimeoutError(f"axis {n}: statusword bits 0x{mask:04X} not set within {timeout_s} s")
-
-
 def prepare(node, scale) -> None:
     """Detector axes enabled and homed, azimuth 180 deg (behind the sample)."""
     for n in (3, 4):
-        for cw in (0x06, 0x07, 0x0F):
-            node.sdo[axis_obj(n, 0x6040)].raw = cw
-        node.sdo[axis_obj(n, 0x6060)].raw = 6
-        node.sdo[axis_obj(n, 0x6040)].raw = 0x1F
-        sw = wait_bits(node, n, 0x0400)
-        node.sdo[axis_obj(n, 0x6040)].raw = 0x0F
-        if not sw & 0x1000:
-            raise RuntimeError(f"axis {n} did not home (statusword 0x{sw:04X})")
-        node.sdo[axis_obj(n, 0x6060)].raw = 1
+        enable(node, n)
+        home(node, n)
     move(node, 3, round(180.0 * scale[3]))
     move(node, 4, round(-80.0 * scale[4]))
-
-
-def move(node, n: int, target: int, wait: bool = True) -> None:
-    node.sdo[axis_obj(n, 0x607A)].raw = target
-    node.sdo[axis_obj(n, 0x6040)].raw = 0x1F
-    wait_bits(node, n, 0x1000)
-    node.sdo[axis_obj(n, 0x6040)].raw = 0x0F
-    if wait:
-        wait_bits(node, n, 0x0400)
 
 
 def run_rate(rate_hz: int, n_samples: int, seed: int = 0) -> dict:
@@ -237,7 +207,6 @@ def main(argv=None) -> int:
               f"bus load {100 * r['bus_load']:.1f} %, stream frame {r['mean_stream_frame_bits']:.1f} bits; "
               f"{r['wall_seconds']:.1f} s wall", flush=True)
     clean = [r for r in rows if r["lost"] == 0]
-    best = max(clean, key=lambda r: r["actual_rate_hz"]) if clean else None
     first_loss = min((r for r in rows if r["lost"] > 0), key=lambda r: r["actual_rate_hz"], default=None)
     # confirm the highest loss-free rate with the long run; step down while it loses samples
     confirm, attempts = None, []
