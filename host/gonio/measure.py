@@ -22,6 +22,8 @@ from .reduce.electronics import Electronics
 from .reduce.pipeline import Calibration, quick_look
 from .reduce.reference import beam_center
 from .reduce.samples import sweep_samples
+from .scan import peak_block
+from .scan.detector_space import Frame
 from .scan.plan import Plan
 from .scan.standard import dark_plan, lag_calibration_plan, reference_finder_plan, reference_plan
 from .scan.strategy import Incidence, Strategy
@@ -61,6 +63,7 @@ class MeasureOptions:
     notes: str = ""
     closing_reference: bool = True
     lag_calibration: bool = True
+    peak_block: bool = True      # re-measure a delta-like peak in one lamp state (scan/peak_block.py)
 
 
 def device_metadata(dev: Device) -> dict:
@@ -84,6 +87,42 @@ def device_metadata(dev: Device) -> dict:
 def _calibrate_live(run: RawRun) -> Calibration:
     from .reduce.pipeline import calibrate
     return calibrate(run)
+
+
+def _measure_peak_block(ex: Executor, writer: RawWriter, out_path, cal: Calibration, group: str,
+                        inc: Incidence, options: MeasureOptions, say) -> None:
+    """The incidence's delta-like peak, if it has one, measured again as one short block
+    until its check line agrees with itself (scan/peak_block.py); the accepted block is
+    recorded in the group's `peak_block` attribute, which the reduction reads."""
+    with RawRun(out_path) as run:
+        look = quick_look(run, cal, group)
+    box = peak_block.find_peak_box(look, Frame(inc))
+    if box is None:
+        return
+    record = {"box": box.to_dict(), "attempts": []}
+    for attempt in range(1, peak_block.MAX_ATTEMPTS + 1):
+        pos = ex.positions_deg()
+        plan = peak_block.block_plan(look, inc, box, attempt, start_deg=(pos[3], pos[4]),
+                                     max_rate_hz=options.rate_hz)
+        if plan is None:
+            return
+        names = ex.run(plan, group_of=lambda s, g=group: g)
+        with RawRun(out_path) as run:
+            look_now = quick_look(run, cal, group)
+            order = [g.name for g in run.sweeps(group)]
+        first, last = order.index(names[0]), order.index(names[-1])
+        check = peak_block.check_block(look_now, first, last)
+        record["attempts"].append({"sweeps": names, "check": check.to_dict()})
+        say(f"  peak block {attempt}: {len(names)} sweeps over u {box.u_deg[0]:+.2f}..{box.u_deg[1]:+.2f}, "
+            f"e {box.e_deg[0]:+.2f}..{box.e_deg[1]:+.2f} deg; check line {100 * check.change_rel:+.3f} %, "
+            f"{1e3 * check.shift_deg:+.2f} mdeg -> {'steady' if check.stable else 'the beam moved: again'}")
+        if check.stable:
+            break
+    else:
+        writer.add_event({"incidence": group, "warning": f"peak block: the beam moved in each of "
+                          f"{peak_block.MAX_ATTEMPTS} attempts; the last one is used"})
+    record["accepted"] = record["attempts"][-1]["sweeps"]
+    writer.set_attrs(group, peak_block=record)
 
 
 def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, progress=None, say=print,
@@ -153,6 +192,8 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
                     plan = gen.send(look)
                 except StopIteration:
                     plan = None
+            if options.peak_block:
+                _measure_peak_block(ex, writer, out_path, cal, group, inc, options, say)
 
         if options.closing_reference:
             operator.remove_sample()

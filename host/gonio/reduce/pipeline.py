@@ -10,6 +10,7 @@ import numpy as np
 from .. import sphere
 from ..geometry import DetectorOffsets, exit_direction, theta_phi_deg
 from ..reduced import IncidenceBRTF, ReducedRun
+from ..scan.peak_block import PeakBox
 from ..scan.strategy import Look
 from ..storage.raw import RawRun
 from .dark import Dark, dark_from_sweeps
@@ -179,9 +180,29 @@ def quick_look(run_or_samples, cal: Calibration, group: str | None = None) -> Lo
     return Look(az, el, x, b, s, k)
 
 
+def keep_peak_block(samples: list[SweepSamples], groups, record: dict | None) -> int:
+    """Inside the box of a re-measured peak (scan/peak_block.py) only the accepted block's
+    samples count: the others, measured in other lamp states, are marked unusable.
+    Returns how many samples were set aside."""
+    if not record:
+        return 0
+    box = PeakBox.from_dict(record["box"])
+    accepted = set(record["accepted"])
+    dropped = 0
+    for s, g in zip(samples, groups):
+        if g.name in accepted:
+            continue
+        inside = s.usable & box.contains(s.angles_deg[3], s.angles_deg[4])
+        dropped += int(inside.sum())
+        s.usable = s.usable & ~inside
+    return dropped
+
+
 def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) -> IncidenceBRTF:
     g0 = run.f[group]
     samples = _samples(run, group, cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)
+    block = g0.attrs.get("peak_block")
+    keep_peak_block(samples, run.sweeps(group), json.loads(block) if block else None)
     x, b, s, _, _, _ = brtf_points(samples, cal, c_rel)
     if len(b) == 0:
         raise ValueError(f"{run.path}:{group} has no usable samples")

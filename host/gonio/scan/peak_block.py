@@ -1,0 +1,241 @@
+"""A narrow peak re-measured in one lamp state, and checked to be so.
+
+An arc jump of the xenon lamp moves the beam: its direction by ~0.01 deg and its
+footprint by ~0.3 mm (0.017 deg seen from the detector at 1 m), at instants nobody
+chooses.  The reference cell sees the power change, not the pointing.  A delta-like
+peak (clear glass, a honeycomb or a lamella at normal incidence) is integrated from the
+lines that raster it; when some of those lines were measured before a jump and the
+rest after it, the lines describe two peaks a shift d apart, and where the two sets
+meet the raster counts a strip of width d twice or not at all: an error of about
+d / (sqrt(2 pi) s) of tau_dh for a peak of width s (0.25 deg here), 1-3 % per jump.  A
+strategy that refines the peak over a minute or more (the lines are added pass by
+pass) runs into a jump about every fifth incidence (jumps come every ~300 s).
+
+So, after the strategy is done with an incidence, the lines it measured across the
+peak are measured again as one block, short in time (~20 s), with its steepest flank
+line first and again last.  Within one lamp state the two agree to the noise; a jump
+inside the block shifts the flank line's integral by (dI/dc) d and its centroid along
+the line by the along-line part of d, so a disagreement beyond the tolerances means
+the block is measured again (up to MAX_ATTEMPTS).  The reduction then takes the
+peak's box from the accepted block alone (gonio.reduce.pipeline): every line there
+belongs to one beam, and tau_dh, a ratio of two complete integrals of one beam each
+(the reference raster's and this), no longer depends on where the beam pointed.
+
+Broad features (an aerogel's or a polymer's lobe, a honeycomb's ring at oblique
+incidence) are left alone: a 0.02-deg shift is nothing against their degrees of width.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .detector_space import Frame, Line, line_sweeps, sweep_velocity_deg_s
+from .line_errors import MeasuredLine, measured_lines
+from .plan import Plan
+from .route import order_sweeps
+from .strategy import Incidence, Look
+
+LIT_FRACTION = 1e-4        # the peak: samples above this fraction of the largest tau density
+CONNECT_DEG = 0.6          # lit samples this close belong to one feature
+MARGIN_DEG = 0.5           # the box reaches this far beyond the lit samples
+MAX_PEAK_DEG = 6.0         # a lit feature wider than this is not delta-like: no block
+MAX_LINES = 80             # a block longer than this would itself span too much time
+MAX_ATTEMPTS = 3
+# the check: the flank line measured first and last agrees to this (no jump in between)
+# Measured without arc jumps (clear seed 26 after its last jump, honeycomb seed 3): the
+# check line repeats to 1e-5 of its integral and 0.4 mdeg of its centroid; an arc jump's
+# shift, ~0.02 deg, changes the steepest flank line's integral by ~5 % (2.4 per deg of
+# shift across the lines).  Only the shift across the lines biases tau (the integral);
+# the centroid catches a jump along them, which would put the BRTF's peak in two places.
+CHECK_REL = 5e-4           # relative change of its integral (a 0.2-mdeg shift), beyond 5 sigma of noise
+CHECK_CENTROID_DEG = 3e-3  # shift of its centroid along the line
+CHECK_LIT = 1e-3           # the check compares the line where it is above this of its maximum
+ALONG_DEG = 0.01           # samples along the block's lines: dense, so that the samples
+                           # set aside while the amplifier settles after a gain switch (seven
+                           # decades in a degree for a delta) leave no holes in the check line
+
+
+@dataclasses.dataclass(frozen=True)
+class PeakBox:
+    """A box in detector coordinates: u = azimuth - a0 (wrapped), e = elevation."""
+
+    a0_deg: float
+    u_deg: tuple[float, float]
+    e_deg: tuple[float, float]
+
+    def contains(self, azimuth_deg, elevation_deg) -> np.ndarray:
+        u = np.mod(np.asarray(azimuth_deg, dtype=float) - self.a0_deg + 180.0, 360.0) - 180.0
+        e = np.asarray(elevation_deg, dtype=float)
+        return (u >= self.u_deg[0]) & (u <= self.u_deg[1]) & (e >= self.e_deg[0]) & (e <= self.e_deg[1])
+
+    def to_dict(self) -> dict:
+        return {"a0_deg": self.a0_deg, "u_deg": list(self.u_deg), "e_deg": list(self.e_deg)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "PeakBox":
+        return cls(float(d["a0_deg"]), (float(d["u_deg"][0]), float(d["u_deg"][1])),
+                   (float(d["e_deg"][0]), float(d["e_deg"][1])))
+
+
+def _density(look: Look) -> np.ndarray:
+    """f |cos theta_out| cos e: how much each sample's direction weighs in tau per du de."""
+    return look.brtf * np.abs(look.x_out[:, 2]) * np.cos(np.radians(look.elevation_deg))
+
+
+def find_peak_box(look: Look, frame: Frame) -> PeakBox | None:
+    """The box around the brightest feature if it is delta-like (lit over at most
+    MAX_PEAK_DEG in u and in e), else None."""
+    if len(look.brtf) == 0:
+        return None
+    d = _density(look)
+    top = float(np.max(d))
+    if not top > 0:
+        return None
+    lit = np.flatnonzero(d >= LIT_FRACTION * top)
+    u = frame.u_of_azimuth(look.azimuth_deg[lit])
+    e = look.elevation_deg[lit]
+    # the lit samples connected to the brightest one: flood fill on a grid of CONNECT_DEG
+    # cells, neighbours up to one cell away (the lines of a raster are closer than that)
+    cu, ce = np.floor(u / CONNECT_DEG).astype(int), np.floor(e / CONNECT_DEG).astype(int)
+    cells = set(zip(cu.tolist(), ce.tolist()))
+    k = int(np.argmax(d[lit]))
+    start = (int(cu[k]), int(ce[k]))
+    seen, todo = {start}, [start]
+    while todo:
+        a, b = todo.pop()
+        for da in (-1, 0, 1):
+            for db in (-1, 0, 1):
+                n = (a + da, b + db)
+                if n in cells and n not in seen:
+                    seen.add(n)
+                    todo.append(n)
+    member = np.array([(a, b) in seen for a, b in zip(cu.tolist(), ce.tolist())])
+    u0, u1 = float(u[member].min()), float(u[member].max())
+    e0, e1 = float(e[member].min()), float(e[member].max())
+    if u1 - u0 > MAX_PEAK_DEG or e1 - e0 > MAX_PEAK_DEG:
+        return None
+    return PeakBox(frame.a0_deg, (max(u0 - MARGIN_DEG, -89.5), min(u1 + MARGIN_DEG, 89.5)),
+                   (max(e0 - MARGIN_DEG, -89.5), min(e1 + MARGIN_DEG, 89.5)))
+
+
+def _in_box(line: MeasuredLine, box: PeakBox) -> tuple[float, float] | None:
+    """The stretch of a measured line inside the box, or None."""
+    across = box.u_deg if line.family == "E" else box.e_deg
+    along = box.e_deg if line.family == "E" else box.u_deg
+    if not across[0] <= line.c_deg <= across[1]:
+        return None
+    lo = max(along[0], min(a for a, _ in line.intervals))
+    hi = min(along[1], max(b for _, b in line.intervals))
+    return (lo, hi) if hi - lo > 0.05 else None
+
+
+def line_integral(s_deg: np.ndarray, density: np.ndarray) -> tuple[float, float]:
+    """Integral of the tau density along a line (per radian) and its centroid (deg)."""
+    o = np.argsort(s_deg)
+    s, v = s_deg[o], density[o]
+    if len(s) < 2:
+        return 0.0, float(s[0]) if len(s) else 0.0
+    integral = float(np.trapezoid(v, np.radians(s)))
+    w = np.clip(v, 0.0, None)
+    centroid = float(np.sum(s * w) / w.sum()) if w.sum() > 0 else float(np.mean(s))
+    return integral, centroid
+
+
+def _steepest(lines: list[tuple[MeasuredLine, tuple[float, float]]]) -> int:
+    """Index of the line whose integral changes fastest with its position across: a shift
+    of the beam across the lines shows there most."""
+    fam = max(("E", "A"), key=lambda f: sum(1 for ln, _ in lines if ln.family == f))
+    idx = sorted((k for k, (ln, _) in enumerate(lines) if ln.family == fam), key=lambda k: lines[k][0].c_deg)
+    if len(idx) < 3:
+        return idx[0]
+    vals = []
+    for k in idx:
+        ln, (a, b) = lines[k]
+        m = (ln.s_deg >= a) & (ln.s_deg <= b)
+        vals.append(line_integral(ln.s_deg[m], ln.f[m] * ln.w[m])[0])
+    c = np.array([lines[k][0].c_deg for k in idx])
+    slope = np.abs(np.gradient(np.array(vals), c))
+    return idx[int(np.argmax(slope))]
+
+
+def block_plan(look: Look, inc: Incidence, box: PeakBox, attempt: int = 1,
+               start_deg: tuple[float, float] = (180.0, 0.0), max_rate_hz: int = 2000) -> Plan | None:
+    """The lines measured across the box, measured again in one go: the steepest flank
+    line first and, as the check, last; the rest routed between them."""
+    frame = Frame(inc)
+    found = [(ln, iv) for ln in measured_lines(look, frame) if (iv := _in_box(ln, box)) is not None]
+    if len(found) < 2 or len(found) > MAX_LINES:
+        return None
+    first = _steepest(found)
+    tag = f"block{attempt}"
+
+    def sweeps_of(ln: MeasuredLine, iv, name):
+        v = min(sweep_velocity_deg_s(iv[1] - iv[0]), ALONG_DEG * max_rate_hz)
+        return line_sweeps(frame, Line(ln.family, ln.c_deg, iv[0], iv[1]), v, ALONG_DEG, name, max_rate_hz)
+
+    check = sweeps_of(*found[first], f"{tag}:check")
+    if not check:
+        return None
+    # of the check line's alternatives (either side of the azimuth seam) the one on the
+    # side the detector is on: crossing the seam is a move of ~18 s
+    head = min(check[0], key=lambda sw: abs((sw.fixed[3] if sw.axis == 4 else sw.start_deg) - start_deg[0]))
+    rest = [alts for k, (ln, iv) in enumerate(found) if k != first
+            for alts in sweeps_of(ln, iv, f"{tag}:{ln.family}{k}")]
+    end_az = head.fixed[3] if head.axis == 4 else head.end_deg
+    end_el = head.end_deg if head.axis == 4 else head.fixed[4]
+    middle = order_sweeps(rest, end_az, end_el)
+    tail = dataclasses.replace(head, tag=f"{tag}:check-again")
+    return Plan([head] + middle + [tail], [(inc.theta_in_deg, inc.phi_in_deg)], "peak-block",
+                {"box": box.to_dict(), "attempt": attempt})
+
+
+@dataclasses.dataclass(frozen=True)
+class BlockCheck:
+    """The flank line measured first and last in a block: did the beam stay put?"""
+
+    integral_first: float
+    integral_last: float
+    sigma_integral: float
+    centroid_first_deg: float
+    centroid_last_deg: float
+
+    @property
+    def change_rel(self) -> float:
+        return (self.integral_last - self.integral_first) / self.integral_first if self.integral_first else np.inf
+
+    @property
+    def shift_deg(self) -> float:
+        return self.centroid_last_deg - self.centroid_first_deg
+
+    @property
+    def stable(self) -> bool:
+        tol = 5.0 * self.sigma_integral + CHECK_REL * abs(self.integral_first)
+        return (abs(self.integral_last - self.integral_first) <= tol
+                and abs(self.shift_deg) <= CHECK_CENTROID_DEG)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self) | {"change_rel": self.change_rel, "shift_deg": self.shift_deg,
+                                           "stable": self.stable}
+
+
+def check_block(look: Look, first: int, last: int) -> BlockCheck:
+    """Compares sweep `first` with sweep `last` of a Look (the same line, same direction)."""
+    out = []
+    dens_all = _density(look)
+    for k in (first, last):
+        m = look.sweep == k
+        if m.any():
+            m &= dens_all >= CHECK_LIT * float(np.max(dens_all[m]))
+        if m.sum() < 3:
+            raise ValueError(f"peak block check: sweep {k} has {int(m.sum())} usable samples; expected >= 3")
+        ax_el = np.ptp(look.elevation_deg[m]) >= np.ptp(look.azimuth_deg[m])
+        s = look.elevation_deg[m] if ax_el else look.azimuth_deg[m]
+        dens = dens_all[m]
+        integ, cen = line_integral(s, dens)
+        o = np.argsort(s)
+        ds = np.gradient(np.radians(s[o])) if len(s) > 1 else np.zeros(1)
+        w = (np.abs(look.x_out[m, 2]) * np.cos(np.radians(look.elevation_deg[m])))[o]
+        var = float(np.sum((ds * w * look.sigma[m][o]) ** 2))
+        out.append((integ, cen, var))
+    return BlockCheck(out[0][0], out[1][0], float(np.sqrt(out[0][2] + out[1][2])), out[0][1], out[1][1])
