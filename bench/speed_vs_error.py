@@ -192,9 +192,16 @@ def targets(rows) -> dict:
             "measured": f"refine {r['rig_s']:.0f} s at {100 * abs(r['tau_error_rel']):.2f} %"
                         + (f"; fastest strategy within 0.5 %: {best:.0f} s" if best else ""),
             "cause": "" if met else (
-                "the detector axes run at most 30 deg/s: one elevation sweep over the hemisphere takes "
-                "6 s, the sample axes turn to the incidence at 10 deg/s (18 s for phi_in 0), and "
-                "interpolating a lobe between sweeps farther apart than ~15 deg leaves > 0.5 %")}
+                "the detector axes run at most 30 deg/s (0x607F): one elevation sweep over the hemisphere "
+                "takes 6.4 s with its run-up; the coarsest uniform grid within 0.5 % is 15 deg (lab, 30 deg/s: "
+                "-0.45 %, 129 s; 20 deg: -0.72 %, 109 s; 30 deg: -2.7 %, 87 s), whose 12 sweeps alone take "
+                "76 s, and the sample axes turn to the incidence first (rotation -180 deg at 10 deg/s, 18 s "
+                "for phi_in 0).  Even an isotropic sample measured on one side of the plane of incidence, "
+                "mirrored, and not turned (phi_in 180): 12 half-meridians 66 s at -0.45 %, 9 at 20 deg 55 s "
+                "at -0.72 %, 6 half-parallels 64 s at -0.59 % (their P2 rule: -0.04 %), lab, 2026-12-14 -- "
+                "the trapezoid's interpolation error across 15-20 deg is the floor, and a mirrored side needs "
+                "the plane fitted from the data (a 0.3-deg tilt of the normal moves a 15-deg lobe's mirrored "
+                "tau by ~1.6 %)")}
     return out
 
 

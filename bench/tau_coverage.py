@@ -20,6 +20,9 @@ coverage each term alone would give.  Runs go to two worker processes.
 
     python bench/tau_coverage.py [--seeds 100] [--samples lambert,clear] [--quick]
         -> bench/results/coverage.json, coverage.png
+    python bench/tau_coverage.py --first-seed 30 --seeds 70 --merge
+        seeds 30..99 added to the runs already in coverage.json (same plan and commit
+        required: a result is one state of the code), then summarised together
 """
 from __future__ import annotations
 
@@ -50,6 +53,20 @@ DIAGNOSIS = (
     "centre on -0.9: refine's discretisation bias (-0.08 % in the lab too) is as large as its sigma.  "
     "polymer 90 +- 5 %: pulls +1.2 mean, the same kind of bias.")
 TERMS = ("sigma_statistical", "sigma_reference", "sigma_discretisation", "sigma_missing")
+
+
+MEASURING_CODE = ("host", "sim", "firmware", "protocol")
+
+
+def same_measurement_code(old_commit: str) -> bool:
+    """Whether the code that measures and reduces is the same now as at old_commit
+    (committed and unchanged since: the result's '+dirty' may only concern other files)."""
+    import subprocess
+    rev = old_commit.split("+")[0]
+    git = lambda *a: subprocess.run(["git", *a], cwd=REPO, capture_output=True, text=True)  # noqa: E731
+    between = git("diff", "--quiet", rev, "HEAD", "--", *MEASURING_CODE)
+    now = git("diff", "--quiet", "HEAD", "--", *MEASURING_CODE)
+    return between.returncode == 0 and now.returncode == 0
 
 
 def one_run(job) -> dict:
@@ -131,11 +148,27 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="10 seeds per sample")
     ap.add_argument("--plan", choices=PLANS, default="refine")
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--merge", action="store_true",
+                    help="add these runs to those in bench/results/coverage.json (same plan and code)")
     args = ap.parse_args(argv)
     seeds = 10 if args.quick else args.seeds
     samples = [s for s in args.samples.split(",") if s]
-    jobs = [(s, k, args.plan) for s in samples for k in range(seeds)]
     by_sample = {s: [] for s in samples}
+    wall_before = 0.0
+    if args.merge:
+        import json
+        old = json.loads((RESULTS / "coverage.json").read_text())
+        if old["plan"] != args.plan or old["quick"] or not same_measurement_code(old["commit"]):
+            raise SystemExit(f"--merge: coverage.json is plan {old['plan']!r} at {old['commit']} "
+                             f"(quick {old['quick']}); this is plan {args.plan!r} and the code that measures "
+                             f"and reduces (host/, sim/, firmware/, protocol/) must be the same: run them all again")
+        for s in samples:
+            by_sample[s] = list(old["runs"].get(s, []))
+        wall_before = float(old["wall_s"])
+    have = {(s, r["seed"]) for s, v in by_sample.items() for r in v}
+    jobs = [(s, k, args.plan) for s in samples for k in range(args.first_seed, args.first_seed + seeds)
+            if (s, k) not in have]
     t0 = time.perf_counter()
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(args.workers) as pool:
@@ -165,7 +198,8 @@ def main(argv=None) -> int:
         "title": "Uncertainty that means what it says: coverage of tau_dh +- 2 sigma",
         "target": "93-97 % of runs with |tau_dh - truth| <= 2 sigma, per sample",
         "target_met": bool(all(in_band.values())), "target_met_per_sample": in_band,
-        "quick": bool(args.quick), "seeds": seeds, "wall_s": time.perf_counter() - t0,
+        "quick": bool(args.quick), "seeds": min(len(v) for v in by_sample.values()),
+        "wall_s": wall_before + time.perf_counter() - t0,
         "configuration": "theta_in 0 (lamella phi_in 90); dark, reference, lag passes, closing reference at "
                          "2000 samples/s; plan " + ("refine (defaults)" if args.plan == "refine" else
                          "uniform 10 deg at 30 deg/s, 200 samples/s + 0.1-deg raster of +-1.5 deg over -x_in "

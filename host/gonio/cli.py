@@ -188,7 +188,8 @@ def cmd_measure(args) -> int:
     if not spec.simulated and args.seed is not None:
         raise UsageError("--seed is for the simulator (--bus sim); a real rig has no seed")
     _banner(console, spec)
-    opts = MeasureOptions(args.sample, thetas, args.phi_in, args.rate or 2000, args.notes or "")
+    opts = MeasureOptions(args.sample, thetas, args.phi_in, args.rate or 2000, args.notes or "",
+                          peak_block=not args.no_peak_block)
     with Device(spec) as dev:
         with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("rig time ETA"),
                       TimeRemainingColumn(), console=console, disable=args.json) as progress:
@@ -345,6 +346,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sample", required=True, help="sample name (with --bus sim: the simulated sample)")
     p.add_argument("--seed", type=int, help="simulator seed (with --bus sim)")
     p.add_argument("--notes", help="operator notes stored in the file")
+    p.add_argument("--no-peak-block", action="store_true",
+                   help="do not re-measure a delta-like peak as one block in one lamp state (docs/measuring.md)")
     p.add_argument("-o", "--output", required=True, help="raw HDF5 file to write")
     p.set_defaults(fn=cmd_measure)
     p = common(sub.add_parser("reduce", help="raw file to BRTF with sigmas and tau_dh"), bus=False)
