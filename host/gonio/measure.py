@@ -11,6 +11,8 @@ from __future__ import annotations
 import dataclasses
 import json
 
+import numpy as np
+
 from . import __version__
 from .driver.acquisition import max_sample_rate_hz, set_shutter
 from .driver.axes import all_axes
@@ -89,6 +91,39 @@ def _calibrate_live(run: RawRun) -> Calibration:
     return calibrate(run)
 
 
+def _reference_raster(ex: Executor, writer: RawWriter, out_path, plan: Plan, scales: dict, say, what: str) -> None:
+    """The reference raster with its flank line before and after it (scan/standard.py),
+    run again while the two passes disagree: an arc jump inside the raster moves the beam
+    between its lines, and Sigma would then be the integral of two beams.  Superseded
+    attempts stay in the file, listed in the reference group's `superseded` attribute,
+    which the reduction reads."""
+    with RawRun(out_path) as run:
+        superseded = list(json.loads(run.f["reference"].attrs.get("superseded", "[]")))
+    for attempt in range(1, peak_block.MAX_ATTEMPTS + 1):
+        names = ex.run(plan)
+        with RawRun(out_path) as run:
+            electronics = Electronics.from_metadata(run.attr("electronics"))
+            dark = dark_from_sweeps(run.sweeps("dark"))
+            by_name = {g.name: g for g in run.sweeps("reference")}
+            r0 = float(np.mean(by_name[names[0]]["reference_raw"][()])) - dark.reference_offset_counts
+            first, last = (sweep_samples(by_name[n], electronics, dark, scales, r0) for n in (names[0], names[-1]))
+        try:
+            check = peak_block.check_sweeps(first, last, rel=peak_block.CHECK_REL_REFERENCE)
+        except ValueError as e:
+            writer.add_event({"warning": f"{what}: {e}; the raster is used unchecked"})
+            return
+        say(f"  {what} check line: {100 * check.change_rel:+.3f} %, {1e3 * check.shift_deg:+.2f} mdeg -> "
+            f"{'steady' if check.stable else 'the beam moved during the raster: again'}")
+        if check.stable:
+            return
+        superseded += names
+        writer.set_attrs("reference", superseded=superseded)
+    superseded = superseded[:-len(names)]   # the last attempt is used, with a warning
+    writer.set_attrs("reference", superseded=superseded)
+    writer.add_event({"warning": f"{what}: the beam moved in each of {peak_block.MAX_ATTEMPTS} rasters; "
+                                 f"the last one is used"})
+
+
 def _measure_peak_block(ex: Executor, writer: RawWriter, out_path, cal: Calibration, group: str,
                         inc: Incidence, options: MeasureOptions, say) -> None:
     """The incidence's delta-like peak, if it has one, measured again as one short block
@@ -161,7 +196,7 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
             finder = [sweep_samples(g, electronics, dark, scales, None) for g in run.sweeps("reference")]
         caz, cel, peak = beam_center(finder)
         say(f"beam found at azimuth {caz:.3f}, elevation {cel:.3f} deg, peak {peak:.3e} A")
-        ex.run(reference_plan(caz, cel, options.rate_hz))
+        _reference_raster(ex, writer, out_path, reference_plan(caz, cel, options.rate_hz), scales, say, "reference")
         if options.lag_calibration:
             ex.run(lag_calibration_plan(caz, cel, rate_hz=options.rate_hz))
         with RawRun(out_path) as run:
@@ -199,7 +234,7 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
             operator.remove_sample()
             closing = reference_plan(caz, cel, options.rate_hz, spacing_deg=0.2)
             closing.sweeps = [dataclasses.replace(s, tag="closing:" + s.tag) for s in closing.sweeps]
-            ex.run(closing)
+            _reference_raster(ex, writer, out_path, closing, scales, say, "closing reference")
         executed = Plan(ex.executed, [(t, options.phi_in_deg) for t in options.theta_in_deg], strategy.name)
         writer.set_attrs(None, plan=json.loads(executed.to_json()), rig_time_s=dev.rig_time_s())
         set_shutter(dev, False)

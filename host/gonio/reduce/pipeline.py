@@ -97,8 +97,12 @@ def calibrate(run: RawRun) -> Calibration:
     gains = calibrate_gains(nominal, electronics.time_constant_s)
     electronics = electronics.with_gain_correction(gains.correction)
     ref_samples = _samples(run, "reference", electronics, dark, scales, r0)
-    raster = [s for s, g in zip(ref_samples, run.sweeps("reference"))
-              if json.loads(g.attrs["sweep"])["tag"].startswith("raster")]
+    groups = run.sweeps("reference")
+    # an attempt whose flank-line check saw the beam move is superseded by the next (measure.py)
+    superseded = set(json.loads(run.f["reference"].attrs.get("superseded", "[]")))
+    tag_of = {g.name: json.loads(g.attrs["sweep"])["tag"] for g in groups}
+    raster = [s for s, g in zip(ref_samples, groups) if tag_of[g.name].startswith("raster") and
+              g.name not in superseded]
     if len(raster) < 3:
         raise ValueError(f"{run.path}: the reference raster has {len(raster)} sweeps; at least 3 are needed")
     reference = reference_from_raster(raster, r0, r0_sigma)
@@ -111,21 +115,21 @@ def calibrate(run: RawRun) -> Calibration:
         for k in range(0, len(tags) - 1, 2):
             if tags[k].startswith("lag:up") and tags[k + 1].startswith("lag:down"):
                 cal.lag_checks.append(lag_check(comp[k], comp[k + 1], raw[k], raw[k + 1]))
-    closing = [s for s, g in zip(ref_samples, run.sweeps("reference"))
-               if json.loads(g.attrs["sweep"])["tag"].startswith("closing")]
+    closing = [s for s, g in zip(ref_samples, groups) if tag_of[g.name].startswith("closing:raster") and
+               g.name not in superseded]
     if len(closing) >= 3:
         again = reference_from_raster(closing, r0, r0_sigma)
         cal.lamp_change = again.sigma_a_sr / reference.sigma_a_sr - 1.0
         cal.lamp_rel_uncertainty = abs(cal.lamp_change) / np.sqrt(2.0)
-        cal.reference_times_s = (_mid_time(run.sweeps("reference"), "raster"),
-                                 _mid_time(run.sweeps("reference"), "closing"))
+        cal.reference_times_s = (_mid_time(groups, "raster", superseded),
+                                 _mid_time(groups, "closing:raster", superseded))
     return cal
 
 
-def _mid_time(groups, tag: str) -> float:
-    """Mean rig time of the sweeps whose tag starts with `tag`."""
+def _mid_time(groups, tag: str, superseded=frozenset()) -> float:
+    """Mean rig time of the sweeps whose tag starts with `tag` (less the superseded ones)."""
     t = [np.mean(json.loads(g.attrs["rig_time_s"])) for g in groups
-         if json.loads(g.attrs["sweep"])["tag"].startswith(tag)]
+         if json.loads(g.attrs["sweep"])["tag"].startswith(tag) and g.name not in superseded]
     return float(np.mean(t))
 
 

@@ -50,6 +50,8 @@ MAX_ATTEMPTS = 3
 # the centroid catches a jump along them, which would put the BRTF's peak in two places.
 CHECK_REL = 5e-4           # relative change of its integral (a 0.2-mdeg shift), beyond 5 sigma of noise
 CHECK_CENTROID_DEG = 3e-3  # shift of its centroid along the line
+CHECK_REL_REFERENCE = 2e-3 # the reference raster's check runs on nominal gains (the run's own
+                           # gain ratios come later), so its passes may switch stages apart
 CHECK_LIT = 1e-3           # the check compares the line where it is above this of its maximum
 ALONG_DEG = 0.01           # samples along the block's lines: dense, so that the samples
                            # set aside while the amplifier settles after a gain switch (seven
@@ -208,9 +210,11 @@ class BlockCheck:
     def shift_deg(self) -> float:
         return self.centroid_last_deg - self.centroid_first_deg
 
+    rel: float = CHECK_REL
+
     @property
     def stable(self) -> bool:
-        tol = 5.0 * self.sigma_integral + CHECK_REL * abs(self.integral_first)
+        tol = 5.0 * self.sigma_integral + self.rel * abs(self.integral_first)
         return (abs(self.integral_last - self.integral_first) <= tol
                 and abs(self.shift_deg) <= CHECK_CENTROID_DEG)
 
@@ -239,3 +243,24 @@ def check_block(look: Look, first: int, last: int) -> BlockCheck:
         var = float(np.sum((ds * w * look.sigma[m][o]) ** 2))
         out.append((integ, cen, var))
     return BlockCheck(out[0][0], out[1][0], float(np.sqrt(out[0][2] + out[1][2])), out[0][1], out[1][1])
+
+
+def check_sweeps(first, last, rel: float = CHECK_REL) -> BlockCheck:
+    """The same check on two passes of one elevation line given as reduce.samples.SweepSamples
+    (the reference raster's flank line, before and after the raster): the integral of
+    the current times cos(e) along the line, and its centroid."""
+    out = []
+    for s in (first, last):
+        m = s.usable
+        if m.sum() < 3:
+            raise ValueError(f"reference check: a pass of the flank line has {int(m.sum())} usable samples; "
+                             f"expected >= 3")
+        e = s.angles_deg[4][m]
+        f = s.current_a[m] * np.cos(np.radians(e))
+        lit = f >= CHECK_LIT * float(np.max(f))
+        integ, cen = line_integral(e[lit], f[lit])
+        o = np.argsort(e[lit])
+        ds = np.gradient(np.radians(e[lit][o])) if lit.sum() > 1 else np.zeros(1)
+        var = float(np.sum((ds * s.sigma_dark_a[m][lit][o]) ** 2))
+        out.append((integ, cen, var))
+    return BlockCheck(out[0][0], out[1][0], float(np.sqrt(out[0][2] + out[1][2])), out[0][1], out[1][1], rel)

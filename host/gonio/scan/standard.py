@@ -31,21 +31,35 @@ def reference_finder_plan(rate_hz: int = 2000, half_width_deg: float = 3.0, velo
                        fixed + ((4, 0.0),), tag="find:azimuth")], strategy="reference-finder")
 
 
+# The raster's check line: a flank of the beam, where the line integral changes fastest
+# with a shift of the beam across the lines (the beam kernel's sigma is ~0.25 deg).
+CHECK_FLANK_DEG = 0.3
+
+
 def reference_plan(center_az_deg: float, center_el_deg: float, rate_hz: int = 2000, half_width_deg: float = 1.5,
-                   spacing_deg: float = 0.1, velocity_deg_s: float = 5.0) -> Plan:
-    """A raster of serpentine elevation sweeps around the beam: Sigma and R0 come from it."""
+                   spacing_deg: float = 0.1, velocity_deg_s: float = 5.0, check: bool = True) -> Plan:
+    """A raster of serpentine elevation sweeps around the beam: Sigma and R0 come from it.
+    check: the flank line also measured before and after the raster (tags `check:first`,
+    `check:last`): an arc jump of the lamp during the raster moves the beam between its
+    lines, and the two passes of the flank line then disagree (scan/peak_block.py)."""
     n = int(round(2 * half_width_deg / spacing_deg))
     sweeps = []
+    lo, hi = center_el_deg - half_width_deg, center_el_deg + half_width_deg
+    fixed = lambda az: ((1, 0.0), (2, 0.0), (3, az))  # noqa: E731
     for k in range(n + 1):
         az = center_az_deg - half_width_deg + k * spacing_deg
-        lo, hi = center_el_deg - half_width_deg, center_el_deg + half_width_deg
         start, end = (lo, hi) if k % 2 == 0 else (hi, lo)
-        sweeps.append(Sweep(4, start, end, velocity_deg_s, rate_hz, "reference", ((1, 0.0), (2, 0.0), (3, az)),
-                            tag=f"raster:{k}"))
+        sweeps.append(Sweep(4, start, end, velocity_deg_s, rate_hz, "reference", fixed(az), tag=f"raster:{k}"))
+    if check:
+        k = int(round((half_width_deg + CHECK_FLANK_DEG) / spacing_deg))
+        az = center_az_deg - half_width_deg + k * spacing_deg
+        first = Sweep(4, lo, hi, velocity_deg_s, rate_hz, "reference", fixed(az), tag="check:first")
+        sweeps = [first] + sweeps + [Sweep(4, lo, hi, velocity_deg_s, rate_hz, "reference", fixed(az),
+                                           tag="check:last")]
     return Plan(sweeps, strategy="reference", parameters={"center_deg": [center_az_deg, center_el_deg],
                                                            "half_width_deg": half_width_deg,
                                                            "spacing_deg": spacing_deg,
-                                                           "velocity_deg_s": velocity_deg_s})
+                                                           "velocity_deg_s": velocity_deg_s, "check": check})
 
 
 def lag_calibration_plan(center_az_deg: float, center_el_deg: float, speeds_deg_s=(5.0, 10.0, 20.0, 30.0),
