@@ -146,7 +146,13 @@ def _measure_peak_block(ex: Executor, writer: RawWriter, out_path, cal: Calibrat
             look_now = quick_look(run, cal, group)
             order = [g.name for g in run.sweeps(group)]
         first, last = order.index(names[0]), order.index(names[-1])
-        check = peak_block.check_block(look_now, first, last)
+        try:
+            check = peak_block.check_block(look_now, first, last)
+        except ValueError as e:
+            # the check line has too few usable samples (saturated, settling): the block
+            # cannot be verified; its sweeps stay as ordinary data beside the strategy's
+            writer.add_event({"incidence": group, "warning": f"peak block {attempt}: {e}; not used"})
+            return
         record["attempts"].append({"sweeps": names, "check": check.to_dict()})
         say(f"  peak block {attempt}: {len(names)} sweeps over u {box.u_deg[0]:+.2f}..{box.u_deg[1]:+.2f}, "
             f"e {box.e_deg[0]:+.2f}..{box.e_deg[1]:+.2f} deg; check line {100 * check.change_rel:+.3f} %, "
