@@ -38,20 +38,31 @@ from stamp import REPO, RESULTS, write_result
 SAMPLES = ("lambert", "aerogel", "polymer", "clear", "honeycomb", "lamella")
 PHI_IN = {"lamella": 90.0}
 PLANS = ("refine", "uniform-peak")
-# What the runs outside the band were traced to (2026-12-14, plan refine, 30 seeds): a
+# What the runs outside the band were traced to (2026-12-14, plan refine, 100 seeds): a
 # statement of the diagnosis, with the runs that show it, reported beside the figures.
 DIAGNOSIS = (
-    "clear, honeycomb (a delta at theta_in 0) and lamella (a delta plus a band): ~1/3 of the seeds are "
-    "off by 0.7-7 % with sigma ~4e-4 -- an arc jump of the lamp during the incidence (mean interval 300 s, "
-    "the run lasts ~300 s) moves the beam's direction and profile between the passes that raster the "
-    "peak, and the merged passes no longer describe one beam; clear seed 26: +1.57 %, the same seed "
-    "with arc jumps off (arc_jump_interval_s=1e7): +0.06 % (1.5 sigma); keeping the settling-flagged "
-    "samples (+0.04 %) or nominal gains (+0.00 %) changes nothing.  The closing reference sees the power "
-    "(lamp_change 1e-4) but not a pointing change; the budget has no term for it -- a jump must be "
-    "detected from the reference cell and the passes after it re-measured (left for the fault-survival "
-    "work).  lambert and aerogel: 100 %, the budget conservative (pull rms 0.74 lambert); aerogel's pulls "
-    "centre on -0.9: refine's discretisation bias (-0.08 % in the lab too) is as large as its sigma.  "
-    "polymer 90 +- 5 %: pulls +1.2 mean, the same kind of bias.")
+    "Two fixes of this session made the delta samples 15x more accurate and their sigmas ~5x smaller, which "
+    "now shows what the budget lacks.  (1) An arc jump between the passes that raster a delta moved the "
+    "beam by ~0.02 deg and the merged passes described two beams (30 seeds before: clear 67 %, errors up to "
+    "7 %; seed 26 +1.57 % with sigma 1e-4): the peak is now re-measured as one block checked by its flank "
+    "line (scan/peak_block.py; seed 26: -0.0005 %).  (2) A jump inside the opening reference raster (11 of "
+    "100 seeds) made Sigma the integral of two beams and the closing reference's disagreement inflated "
+    "sigma to ~2e-3: the raster is now bracketed by its flank line and repeated (lambert seed 2: +2.3e-3 +- "
+    "2.7e-3 -> -1e-5 +- 6e-5).  lambert 98 +- 1 %, just above the band (pull rms 0.81; error rms 1.5e-4, sigma 8e-5).  What the budget lacks: "
+    "(a) the reference cell sees 24 mm of the beam 0.5 mm off axis, so its share of the beam changes at "
+    "each jump (~0.05 %); the lamp term sees only the opening-closing difference, small by chance when the "
+    "lamp is back near its opening state at the closing raster (clear seed 33: a jump at 216 s during the "
+    "incidence, another at 317 s: -8.4e-4 with sigma 7e-5); the predicted share error (simulator) "
+    "correlates with the clear and honeycomb errors (r = 0.68, 0.67 over 100 seeds; ~3e-4 rms) -- a Type-B term for the "
+    "share's jitter per jump, an instrument constant measured once from repeated rasters, is the fix; "
+    "(b) the beam's pointing after a jump (0.01-0.03 deg) moves the incidence, and a honeycomb's tau_dh has "
+    "a cusp at normal incidence (-0.0084 per deg): removing the predicted effect takes its pull rms from "
+    "8.5 to 3.6 (100 seeds); a term |d tau / d theta_in| x the pointing change needs neighbouring "
+    "incidences; (c) jump-free runs of clear come out +3.7e-5 with sigma ~7e-6 (seeds 3, 7, 9, 12, ...: "
+    "the same value), where the quadratic and the trapezoid rule agree and sigma_discretisation vanishes: "
+    "a floor the two rules share; (d) lamella: its band is under-integrated (the strategy lab, no lamp: "
+    "-0.05..-0.07 %) where |quadratic - trapezoid| is ~6e-5.  aerogel 100 % and polymer 89 %: pulls centre "
+    "on -1.0 and +1.2 -- refine's discretisation bias is as large as its sigma.")
 TERMS = ("sigma_statistical", "sigma_reference", "sigma_discretisation", "sigma_missing")
 
 
@@ -141,6 +152,38 @@ def plot(by_sample, summary, path) -> None:
     plt.close(fig)
 
 
+CHECKPOINT = 60
+
+
+def write(args, by_sample: dict, wall_s: float, partial: bool):
+    """Summarises the runs so far and writes coverage.json and its plot."""
+    for s in by_sample:
+        by_sample[s].sort(key=lambda r: r["seed"])
+    summary = {s: summarise(v) for s, v in by_sample.items()}
+    for s, v in summary.items():
+        if v.get("coverage_2sigma") is not None:
+            print(f"{s:>10}: coverage {100 * v['coverage_2sigma']:.0f} +- {100 * v['coverage_sigma']:.0f} % over "
+                  f"{v['runs'] - v['failed']} runs; pulls mean {v['pull_mean']:+.2f} rms {v['pull_rms']:.2f}; "
+                  f"error rms {v['error_rms']:.1e}, median sigma {v['sigma_median']:.1e}")
+    png = RESULTS / "coverage.png"
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    plot(by_sample, summary, png)
+    in_band = {s: 0.93 <= v.get("coverage_2sigma", -1) <= 0.97 for s, v in summary.items()}
+    out = write_result("coverage", {
+        "title": "Uncertainty that means what it says: coverage of tau_dh +- 2 sigma",
+        "target": "93-97 % of runs with |tau_dh - truth| <= 2 sigma, per sample",
+        "target_met": bool(all(in_band.values())), "target_met_per_sample": in_band,
+        "quick": bool(args.quick), "seeds": min(len(v) for v in by_sample.values()),
+        "wall_s": wall_s, "partial": partial,
+        "configuration": "theta_in 0 (lamella phi_in 90); dark, reference, lag passes, closing reference at "
+                         "2000 samples/s; plan " + ("refine (defaults)" if args.plan == "refine" else
+                         "uniform 10 deg at 30 deg/s, 200 samples/s + 0.1-deg raster of +-1.5 deg over -x_in "
+                         "at 5 deg/s, 2000 samples/s (bench/uniform_peak.py)"), "plan": args.plan,
+        "cause": DIAGNOSIS if args.plan == "refine" and not args.quick else "",
+        "summary": summary, "runs": by_sample, "plot": png.name})
+    return out, png
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=100)
@@ -167,13 +210,17 @@ def main(argv=None) -> int:
             by_sample[s] = list(old["runs"].get(s, []))
         wall_before = float(old["wall_s"])
     have = {(s, r["seed"]) for s, v in by_sample.items() for r in v}
-    jobs = [(s, k, args.plan) for s in samples for k in range(args.first_seed, args.first_seed + seeds)
+    # seed by seed across the samples, so that a result written part-way (every CHECKPOINT
+    # runs, to the same file) has every sample at nearly the same number of seeds
+    jobs = [(s, k, args.plan) for k in range(args.first_seed, args.first_seed + seeds) for s in samples
             if (s, k) not in have]
     t0 = time.perf_counter()
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(args.workers) as pool:
         for i, r in enumerate(pool.imap_unordered(one_run, jobs)):
             by_sample[r["sample"]].append(r)
+            if (i + 1) % CHECKPOINT == 0 and i + 1 < len(jobs):
+                write(args, by_sample, wall_before + time.perf_counter() - t0, partial=True)
             if "failed" in r:
                 print(f"[{i + 1}/{len(jobs)}] {r['sample']} seed {r['seed']}: FAILED {r['failed']}", flush=True)
             else:
@@ -182,30 +229,7 @@ def main(argv=None) -> int:
                       f"{r['sigma']:.2e} (z {r['error'] / r['sigma']:+6.2f}; stat {b['sigma_statistical']:.0e} ref "
                       f"{b['sigma_reference']:.0e} disc {b['sigma_discretisation']:.0e} miss {b['sigma_missing']:.0e})",
                       flush=True)
-    for s in by_sample:
-        by_sample[s].sort(key=lambda r: r["seed"])
-    summary = {s: summarise(v) for s, v in by_sample.items()}
-    for s, v in summary.items():
-        if v.get("coverage_2sigma") is not None:
-            print(f"{s:>10}: coverage {100 * v['coverage_2sigma']:.0f} +- {100 * v['coverage_sigma']:.0f} % over "
-                  f"{v['runs'] - v['failed']} runs; pulls mean {v['pull_mean']:+.2f} rms {v['pull_rms']:.2f}; "
-                  f"error rms {v['error_rms']:.1e}, median sigma {v['sigma_median']:.1e}")
-    png = RESULTS / "coverage.png"
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    plot(by_sample, summary, png)
-    in_band = {s: 0.93 <= v.get("coverage_2sigma", -1) <= 0.97 for s, v in summary.items()}
-    out = write_result("coverage", {
-        "title": "Uncertainty that means what it says: coverage of tau_dh +- 2 sigma",
-        "target": "93-97 % of runs with |tau_dh - truth| <= 2 sigma, per sample",
-        "target_met": bool(all(in_band.values())), "target_met_per_sample": in_band,
-        "quick": bool(args.quick), "seeds": min(len(v) for v in by_sample.values()),
-        "wall_s": wall_before + time.perf_counter() - t0,
-        "configuration": "theta_in 0 (lamella phi_in 90); dark, reference, lag passes, closing reference at "
-                         "2000 samples/s; plan " + ("refine (defaults)" if args.plan == "refine" else
-                         "uniform 10 deg at 30 deg/s, 200 samples/s + 0.1-deg raster of +-1.5 deg over -x_in "
-                         "at 5 deg/s, 2000 samples/s (bench/uniform_peak.py)"), "plan": args.plan,
-        "cause": DIAGNOSIS if args.plan == "refine" and not args.quick else "",
-        "summary": summary, "runs": by_sample, "plot": png.name})
+    out, png = write(args, by_sample, wall_before + time.perf_counter() - t0, partial=False)
     print(f"wrote {out.relative_to(REPO)} and {png.relative_to(REPO)}")
     return 0
 
