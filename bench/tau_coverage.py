@@ -41,7 +41,7 @@ PLANS = ("refine", "uniform-peak")
 # What the runs outside the band were traced to (2026-12-14, plan refine, 100 seeds): a
 # statement of the diagnosis, with the runs that show it, reported beside the figures.
 DIAGNOSIS = (
-    "Two fixes of this session made the delta samples 15x more accurate and their sigmas ~5x smaller, which "
+    "Two fixes of 2026-12-14 made the delta samples 15x more accurate and their sigmas ~5x smaller, which "
     "now shows what the budget lacks.  (1) An arc jump between the passes that raster a delta moved the "
     "beam by ~0.02 deg and the merged passes described two beams (30 seeds before: clear 67 %, errors up to "
     "7 %; seed 26 +1.57 % with sigma 1e-4): the peak is now re-measured as one block checked by its flank "
