@@ -113,13 +113,12 @@ def _reference_raster(ex: Executor, writer: RawWriter, out_path, plan: Plan, sca
             writer.add_event({"warning": f"{what}: {e}; the raster is used unchecked"})
             return
         say(f"  {what} check line: {100 * check.change_rel:+.3f} %, {1e3 * check.shift_deg:+.2f} mdeg -> "
-            f"{'steady' if check.stable else 'the beam moved during the raster: again'}")
+            f"{'steady' if check.stable else 'the beam moved during the raster'}")
         if check.stable:
             return
-        superseded += names
-        writer.set_attrs("reference", superseded=superseded)
-    superseded = superseded[:-len(names)]   # the last attempt is used, with a warning
-    writer.set_attrs("reference", superseded=superseded)
+        if attempt < peak_block.MAX_ATTEMPTS:   # run it again; the last attempt is used regardless
+            superseded += names
+            writer.set_attrs("reference", superseded=superseded)
     writer.add_event({"warning": f"{what}: the beam moved in each of {peak_block.MAX_ATTEMPTS} rasters; "
                                  f"the last one is used"})
 

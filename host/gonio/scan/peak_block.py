@@ -223,44 +223,45 @@ class BlockCheck:
                                            "stable": self.stable}
 
 
+def _pass(s_deg: np.ndarray, density: np.ndarray, sigma: np.ndarray, what: str) -> tuple[float, float, float]:
+    """One pass of the check line: where it is lit (CHECK_LIT of its maximum), the
+    integral of the density along it, its centroid and the integral's noise variance."""
+    if len(density):
+        lit = density >= CHECK_LIT * float(np.max(density))
+        s_deg, density, sigma = s_deg[lit], density[lit], sigma[lit]
+    if len(density) < 3:
+        raise ValueError(f"{what} has {len(density)} usable samples; expected >= 3")
+    integ, cen = line_integral(s_deg, density)
+    o = np.argsort(s_deg)
+    ds = np.gradient(np.radians(s_deg[o]))
+    return integ, cen, float(np.sum((ds * sigma[o]) ** 2))
+
+
+def _compare(first, last, rel: float) -> BlockCheck:
+    return BlockCheck(first[0], last[0], float(np.sqrt(first[2] + last[2])), first[1], last[1], rel)
+
+
 def check_block(look: Look, first: int, last: int) -> BlockCheck:
     """Compares sweep `first` with sweep `last` of a Look (the same line, same direction)."""
-    out = []
-    dens_all = _density(look)
+    dens = _density(look)
+    weight = np.abs(look.x_out[:, 2]) * np.cos(np.radians(look.elevation_deg))
+    passes = []
     for k in (first, last):
         m = look.sweep == k
-        if m.any():
-            m &= dens_all >= CHECK_LIT * float(np.max(dens_all[m]))
-        if m.sum() < 3:
-            raise ValueError(f"peak block check: sweep {k} has {int(m.sum())} usable samples; expected >= 3")
-        ax_el = np.ptp(look.elevation_deg[m]) >= np.ptp(look.azimuth_deg[m])
-        s = look.elevation_deg[m] if ax_el else look.azimuth_deg[m]
-        dens = dens_all[m]
-        integ, cen = line_integral(s, dens)
-        o = np.argsort(s)
-        ds = np.gradient(np.radians(s[o])) if len(s) > 1 else np.zeros(1)
-        w = (np.abs(look.x_out[m, 2]) * np.cos(np.radians(look.elevation_deg[m])))[o]
-        var = float(np.sum((ds * w * look.sigma[m][o]) ** 2))
-        out.append((integ, cen, var))
-    return BlockCheck(out[0][0], out[1][0], float(np.sqrt(out[0][2] + out[1][2])), out[0][1], out[1][1])
+        along_elevation = m.any() and np.ptp(look.elevation_deg[m]) >= np.ptp(look.azimuth_deg[m])
+        s = look.elevation_deg[m] if along_elevation else look.azimuth_deg[m]
+        passes.append(_pass(s, dens[m], weight[m] * look.sigma[m], f"peak block check: sweep {k}"))
+    return _compare(*passes, CHECK_REL)
 
 
 def check_sweeps(first, last, rel: float = CHECK_REL) -> BlockCheck:
     """The same check on two passes of one elevation line given as reduce.samples.SweepSamples
     (the reference raster's flank line, before and after the raster): the integral of
     the current times cos(e) along the line, and its centroid."""
-    out = []
+    passes = []
     for s in (first, last):
         m = s.usable
-        if m.sum() < 3:
-            raise ValueError(f"reference check: a pass of the flank line has {int(m.sum())} usable samples; "
-                             f"expected >= 3")
         e = s.angles_deg[4][m]
-        f = s.current_a[m] * np.cos(np.radians(e))
-        lit = f >= CHECK_LIT * float(np.max(f))
-        integ, cen = line_integral(e[lit], f[lit])
-        o = np.argsort(e[lit])
-        ds = np.gradient(np.radians(e[lit][o])) if lit.sum() > 1 else np.zeros(1)
-        var = float(np.sum((ds * s.sigma_dark_a[m][lit][o]) ** 2))
-        out.append((integ, cen, var))
-    return BlockCheck(out[0][0], out[1][0], float(np.sqrt(out[0][2] + out[1][2])), out[0][1], out[1][1], rel)
+        c = np.cos(np.radians(e))
+        passes.append(_pass(e, s.current_a[m] * c, s.sigma_dark_a[m] * c, "reference check: a pass of the flank line"))
+    return _compare(*passes, rel)
