@@ -27,7 +27,10 @@ coverage each term alone would give.  Runs go to two worker processes.
 from __future__ import annotations
 
 import argparse
+import json
 import multiprocessing
+import pathlib
+import subprocess
 import sys
 import time
 
@@ -67,28 +70,46 @@ TERMS = ("sigma_statistical", "sigma_reference", "sigma_discretisation", "sigma_
 
 
 MEASURING_CODE = ("host", "sim", "firmware", "protocol")
+# what makes a raw file (the reduction, host/gonio/reduce and sphere, may differ from it)
+ACQUIRING_CODE = ("host/gonio/measure.py", "host/gonio/scan", "host/gonio/execute", "host/gonio/driver",
+                  "host/gonio/storage/raw.py", "sim", "firmware", "protocol")
 
 
-def same_measurement_code(old_commit: str) -> bool:
-    """Whether the code that measures and reduces is the same now as at old_commit
-    (committed and unchanged since: the result's '+dirty' may only concern other files)."""
-    import subprocess
+def _git(*a):
+    return subprocess.run(["git", *a], cwd=REPO, capture_output=True, text=True)
+
+
+def commit_now() -> str:
+    rev = _git("rev-parse", "--short=12", "HEAD").stdout.strip()
+    return rev + ("+dirty" if _git("diff", "--quiet", "HEAD").returncode else "")
+
+
+def same_measurement_code(old_commit: str, paths=MEASURING_CODE) -> bool:
+    """Whether the code under `paths` is the same now as at old_commit (committed and
+    unchanged since: the result's '+dirty' may only concern other files)."""
     rev = old_commit.split("+")[0]
-    git = lambda *a: subprocess.run(["git", *a], cwd=REPO, capture_output=True, text=True)  # noqa: E731
-    between = git("diff", "--quiet", rev, "HEAD", "--", *MEASURING_CODE)
-    now = git("diff", "--quiet", "HEAD", "--", *MEASURING_CODE)
+    between = _git("diff", "--quiet", rev, "HEAD", "--", *paths)
+    now = _git("diff", "--quiet", "HEAD", "--", *paths)
     return between.returncode == 0 and now.returncode == 0
 
 
+def raw_path(raw_dir, sample: str, seed: int):
+    return None if raw_dir is None else str(pathlib.Path(raw_dir) / f"{sample}-{seed:03d}.h5")
+
+
 def one_run(job) -> dict:
-    sample, seed, plan = job
-    from simrun import measure_and_reduce
+    sample, seed, plan, raw_dir, from_raw = job
+    from simrun import measure_and_reduce, reduce_and_score
     from uniform_peak import UniformWithPeakRaster
 
     from gonio.scan.refine import Refine
     strategy = Refine() if plan == "refine" else UniformWithPeakRaster()
     try:
-        return measure_and_reduce(sample, 0.0, PHI_IN.get(sample, 0.0), seed, strategy)
+        if from_raw:
+            path = raw_path(raw_dir, sample, seed)
+            return reduce_and_score(path, json.loads(pathlib.Path(path + ".json").read_text()))
+        return measure_and_reduce(sample, 0.0, PHI_IN.get(sample, 0.0), seed, strategy,
+                                  keep=raw_path(raw_dir, sample, seed))
     except Exception as e:  # a failed run is a result too: it is counted and shown
         return {"sample": sample, "seed": seed, "failed": f"{type(e).__name__}: {e}"}
 
@@ -173,7 +194,7 @@ def write(args, by_sample: dict, wall_s: float, partial: bool):
         "title": "Uncertainty that means what it says: coverage of tau_dh +- 2 sigma",
         "target": "93-97 % of runs with |tau_dh - truth| <= 2 sigma, per sample",
         "target_met": bool(all(in_band.values())), "target_met_per_sample": in_band,
-        "quick": bool(args.quick), "seeds": min(len(v) for v in by_sample.values()),
+        "quick": bool(args.quick), "raw_files_commit": args.raw_commit, "seeds": min(len(v) for v in by_sample.values()),
         "wall_s": wall_s, "partial": partial,
         "configuration": "theta_in 0 (lamella phi_in 90); dark, reference, lag passes, closing reference at "
                          "2000 samples/s; plan " + ("refine (defaults)" if args.plan == "refine" else
@@ -194,13 +215,33 @@ def main(argv=None) -> int:
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--merge", action="store_true",
                     help="add these runs to those in bench/results/coverage.json (same plan and code)")
+    ap.add_argument("--keep-raw", metavar="DIR",
+                    help="keep every run's raw file in DIR (with MANIFEST.json: the commit that measured them)")
+    ap.add_argument("--from-raw", metavar="DIR",
+                    help="no measuring: reduce again the raw files a --keep-raw run left in DIR, with the "
+                         "reduction of this commit (refused if what measures -- host/gonio/{measure,scan,"
+                         "execute,driver}, sim/, firmware/, protocol/ -- changed since)")
     args = ap.parse_args(argv)
+    if args.keep_raw and args.from_raw:
+        raise SystemExit("--keep-raw and --from-raw: one run either measures or reduces again, not both")
+    raw_dir = args.keep_raw or args.from_raw
+    args.raw_commit = None
+    if args.keep_raw:
+        pathlib.Path(args.keep_raw).mkdir(parents=True, exist_ok=True)
+        (pathlib.Path(args.keep_raw) / "MANIFEST.json").write_text(json.dumps(
+            {"commit": commit_now(), "plan": args.plan}))
+    if args.from_raw:
+        manifest = json.loads((pathlib.Path(args.from_raw) / "MANIFEST.json").read_text())
+        if manifest["plan"] != args.plan or not same_measurement_code(manifest["commit"], ACQUIRING_CODE):
+            raise SystemExit(f"--from-raw: {args.from_raw} was measured with plan {manifest['plan']!r} at "
+                             f"{manifest['commit']}; the code that measures ({', '.join(ACQUIRING_CODE)}) "
+                             f"changed since, or the plan differs: measure again with --keep-raw")
+        args.raw_commit = manifest["commit"]
     seeds = 10 if args.quick else args.seeds
     samples = [s for s in args.samples.split(",") if s]
     by_sample = {s: [] for s in samples}
     wall_before = 0.0
     if args.merge:
-        import json
         old = json.loads((RESULTS / "coverage.json").read_text())
         if old["plan"] != args.plan or old["quick"] or not same_measurement_code(old["commit"]):
             raise SystemExit(f"--merge: coverage.json is plan {old['plan']!r} at {old['commit']} "
@@ -212,7 +253,7 @@ def main(argv=None) -> int:
     have = {(s, r["seed"]) for s, v in by_sample.items() for r in v}
     # seed by seed across the samples, so that a result written part-way (every CHECKPOINT
     # runs, to the same file) has every sample at nearly the same number of seeds
-    jobs = [(s, k, args.plan) for k in range(args.first_seed, args.first_seed + seeds) for s in samples
+    jobs = [(s, k, args.plan, raw_dir, bool(args.from_raw)) for k in range(args.first_seed, args.first_seed + seeds) for s in samples
             if (s, k) not in have]
     t0 = time.perf_counter()
     ctx = multiprocessing.get_context("spawn")
