@@ -200,9 +200,11 @@ def cmd_measure(args) -> int:
 
 
 def cmd_reduce(args) -> int:
+    from .reduce.lamp_stability import LampStability
     from .reduce.pipeline import grid_of, reduce_run
     from .storage.reduced import write_reduced
-    run, cal = reduce_run(args.raw)
+    stability = LampStability.load(args.lamp_stability) if args.lamp_stability else None
+    run, cal = reduce_run(args.raw, stability)
     write_reduced(args.output, run, cal.summary(), grids={k: grid_of(inc) for k, inc in enumerate(run.incidences)})
     rows = []
     for inc in run.incidences:
@@ -213,6 +215,28 @@ def cmd_reduce(args) -> int:
                      f"+- {r['sigma']:.5f}" for r in rows)
     _emit(args, {"reduced_file": args.output, "incidences": rows,
                  "calibration": cal.summary()}, f"{text}\nreduced data in {args.output}")
+    return 0
+
+
+def cmd_lamp_stability(args) -> int:
+    from .reduce.lamp_stability import from_raw_files
+    console = _console(args)
+    with console.status("calibrating raw files") as status:
+        done = []
+        st, pairs, skipped = from_raw_files(args.raw, jobs=args.jobs,
+                                            progress=lambda p: (done.append(p), status.update(
+                                                f"calibrated {len(done)}/{len(args.raw)} raw files")))
+    for p, why in skipped.items():
+        console.print(f"[yellow]left out {p}: {why}")
+    if args.output:
+        Path(args.output).write_text(json.dumps(st.to_dict(), indent=1) + "\n")
+    spans = [q.span_s for q in pairs]
+    text = (f"{st.runs} runs with two rasters (spans {min(spans):.0f}-{max(spans):.0f} s), "
+            f"{st.runs_with_jump} saw the normalisation change:\n"
+            f"  arc jumps        {st.jump_rate_per_s * 3600:.1f} per hour (one per {1 / st.jump_rate_per_s:.0f} s)\n"
+            f"  change per jump  {st.change_rms_rel:.2e} rms (relative)"
+            + (f"\nwritten to {args.output} (gonio reduce --lamp-stability {args.output})" if args.output else ""))
+    _emit(args, {"lamp_stability": st.to_dict(), "skipped": skipped}, text)
     return 0
 
 
@@ -353,7 +377,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = common(sub.add_parser("reduce", help="raw file to BRTF with sigmas and tau_dh"), bus=False)
     p.add_argument("raw")
     p.add_argument("-o", "--output", required=True)
+    p.add_argument("--lamp-stability", metavar="FILE",
+                   help="the rig's lamp constants (gonio lamp-stability); default the simulated rig's")
     p.set_defaults(fn=cmd_reduce)
+    p = common(sub.add_parser("lamp-stability", help="the rig's arc-jump rate and normalisation change per "
+                                                     "jump, from its raw files' opening and closing rasters"),
+               bus=False)
+    p.add_argument("raw", nargs="+", help="raw files, each with an opening and a closing reference raster")
+    p.add_argument("-o", "--output", help="JSON file for gonio reduce --lamp-stability")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.set_defaults(fn=cmd_lamp_stability)
     p = common(sub.add_parser("integrate", help="tau_dh +- sigma of reduced or pab-opto files"), bus=False)
     p.add_argument("files", nargs="+")
     p.set_defaults(fn=cmd_integrate)

@@ -22,12 +22,13 @@ from .geometry import axes_for_incidence
 from .reduce.dark import dark_from_sweeps
 from .reduce.electronics import Electronics
 from .reduce.pipeline import Calibration, quick_look
-from .reduce.reference import beam_center
+from .reduce.reference import beam_center, beam_extent_deg
 from .reduce.samples import sweep_samples
 from .scan import peak_block
 from .scan.detector_space import Frame
 from .scan.plan import Plan
-from .scan.standard import dark_plan, lag_calibration_plan, reference_finder_plan, reference_plan
+from .scan.standard import (FINDER_HALF_WIDTH_DEG, dark_plan, lag_calibration_plan, reference_finder_plan,
+                            reference_plan)
 from .scan.strategy import Incidence, Strategy
 from .storage.raw import RawRun, RawWriter
 
@@ -123,6 +124,25 @@ def _reference_raster(ex: Executor, writer: RawWriter, out_path, plan: Plan, sca
                                  f"the last one is used"})
 
 
+# The reference raster covers the beam out to where the finder saw 1e-5 of its peak, and
+# this much more; never less than the 1.5 deg that a 10-mm beam needs, never more than
+# the finder saw (a beam wider than that is a misaligned source: said, not hidden).
+RASTER_MARGIN_DEG = 0.3
+RASTER_MIN_HALF_WIDTH_DEG = 1.5
+
+
+def raster_half_width_deg(extent_deg: float, writer: RawWriter, say) -> float:
+    finder_half = FINDER_HALF_WIDTH_DEG
+    hw = max(RASTER_MIN_HALF_WIDTH_DEG, extent_deg + RASTER_MARGIN_DEG)
+    if hw > finder_half:
+        msg = (f"the beam reaches {extent_deg:.2f} deg from its centre, beyond the finder's +-{finder_half:g} deg: "
+               f"the raster stops at +-{finder_half:g} deg and Sigma may miss part of the beam")
+        writer.add_event({"warning": msg})
+        say(f"  warning: {msg}")
+        hw = finder_half
+    return hw
+
+
 def _measure_peak_block(ex: Executor, writer: RawWriter, out_path, cal: Calibration, group: str,
                         inc: Incidence, options: MeasureOptions, say) -> None:
     """The incidence's delta-like peak, if it has one, measured again as one short block
@@ -200,8 +220,11 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
             dark = dark_from_sweeps(run.sweeps("dark"))
             finder = [sweep_samples(g, electronics, dark, scales, None) for g in run.sweeps("reference")]
         caz, cel, peak = beam_center(finder)
-        say(f"beam found at azimuth {caz:.3f}, elevation {cel:.3f} deg, peak {peak:.3e} A")
-        _reference_raster(ex, writer, out_path, reference_plan(caz, cel, options.rate_hz), scales, say, "reference")
+        half_width = raster_half_width_deg(beam_extent_deg(finder, caz, cel), writer, say)
+        say(f"beam found at azimuth {caz:.3f}, elevation {cel:.3f} deg, peak {peak:.3e} A; "
+            f"raster +-{half_width:.2f} deg")
+        _reference_raster(ex, writer, out_path, reference_plan(caz, cel, options.rate_hz, half_width_deg=half_width),
+                          scales, say, "reference")
         if options.lag_calibration:
             ex.run(lag_calibration_plan(caz, cel, rate_hz=options.rate_hz))
         with RawRun(out_path) as run:
@@ -237,7 +260,7 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
 
         if options.closing_reference:
             operator.remove_sample()
-            closing = reference_plan(caz, cel, options.rate_hz, spacing_deg=0.2)
+            closing = reference_plan(caz, cel, options.rate_hz, half_width_deg=half_width, spacing_deg=0.2)
             closing.sweeps = [dataclasses.replace(s, tag="closing:" + s.tag) for s in closing.sweeps]
             _reference_raster(ex, writer, out_path, closing, scales, say, "closing reference")
         executed = Plan(ex.executed, [(t, options.phi_in_deg) for t in options.theta_in_deg], strategy.name)

@@ -69,24 +69,36 @@ def test_a_second_feature_far_away_does_not_widen_the_box():
     assert box is not None and box.u_deg[1] - box.u_deg[0] < 4.0
 
 
-def test_the_block_measures_the_lines_in_the_box_with_its_check_line_first_and_last():
-    look = raster_look(RASTER)
+def test_the_block_rasters_the_box_evenly_with_its_check_line_first_and_last():
+    # the strategy's lines were uneven (a refined pair near the flank): the block's are not
+    look = raster_look(np.r_[RASTER, 180.25, 180.32])
     box = peak_block.find_peak_box(look, Frame(INC))
     plan = peak_block.block_plan(look, INC, box, attempt=2, start_deg=(179.0, 0.0))
     first, last = plan.sweeps[0], plan.sweeps[-1]
     assert (first.axis, first.start_deg, first.end_deg, first.fixed_deg, first.velocity_deg_s, first.rate_hz) == \
         (last.axis, last.start_deg, last.end_deg, last.fixed_deg, last.velocity_deg_s, last.rate_hz)
     assert first.tag == "block2:check" and last.tag == "block2:check-again"
-    # every raster line inside the box once (the check line twice), within the box's elevations
-    lines = {round(np.mod(s.fixed[3] - 180.0 + 180.0, 360.0) - 180.0, 4) for s in plan.sweeps}
-    inside = {round(a - 180.0, 4) for a in RASTER if box.u_deg[0] <= a - 180.0 <= box.u_deg[1]}
-    assert lines == inside and len(plan.sweeps) == len(inside) + 1
+    # elevation lines evenly spaced across the whole box, each once (the check line twice)
+    assert all(s.axis == 4 for s in plan.sweeps)
+    u = np.sort([np.mod(s.fixed[3] - 180.0 + 180.0, 360.0) - 180.0 for s in plan.sweeps[:-1]])
+    assert np.allclose(np.diff(u), peak_block.BLOCK_SPACING_DEG)
+    assert box.u_deg[0] <= u[0] < box.u_deg[0] + peak_block.BLOCK_SPACING_DEG
+    assert box.u_deg[1] - peak_block.BLOCK_SPACING_DEG < u[-1] <= box.u_deg[1]
+    assert np.isclose(0.5 * (u[0] + u[-1]), 0.5 * (box.u_deg[0] + box.u_deg[1]))
+    assert all(s.start_deg == box.e_deg[0] or s.end_deg == box.e_deg[0] for s in plan.sweeps)
     assert all(box.e_deg[0] - 1e-9 <= min(s.start_deg, s.end_deg) and max(s.start_deg, s.end_deg)
                <= box.e_deg[1] + 1e-9 for s in plan.sweeps)
-    # dense along the lines: a sample every ALONG_DEG at most
+    # sampled along the lines as densely as the reference raster (its 5 deg/s at 2000/s)
     assert all(s.velocity_deg_s / s.rate_hz <= peak_block.ALONG_DEG * 1.01 for s in plan.sweeps)
     # the check line is a flank line (where a shift across shows most), not the centre
     assert 0.1 <= abs(np.mod(first.fixed[3], 360.0) - 180.0) <= 0.5
+
+
+def test_a_box_wider_than_the_block_can_raster_gets_no_block():
+    look = raster_look(RASTER)
+    wide = peak_block.PeakBox(180.0, (-4.5, 4.5), (-2.0, 2.0))      # 91 lines at 0.1 deg
+    assert len(peak_block.grid_lines(wide)) > peak_block.MAX_LINES
+    assert peak_block.block_plan(look, INC, wide) is None
 
 
 def check_of(shift=(0.0, 0.0), gain=1.0):

@@ -17,6 +17,8 @@ from .dark import Dark, dark_from_sweeps
 from .electronics import Electronics
 from .gain import GainCalibration, calibrate_gains
 from .lag import LagCheck, lag_check
+from .lamp_stability import DEFAULT as DEFAULT_LAMP_STABILITY
+from .lamp_stability import LampStability, rasters_agree
 from .noise import proportional_noise
 from .reference import ReferenceBeam, reference_from_raster
 from .samples import SweepSamples, sweep_samples
@@ -43,8 +45,21 @@ class Calibration:
     proportional_noise: float = 0.0
     lamp_rel_uncertainty: float = 0.0   # from a closing reference, when the run has one (|change| / sqrt 2)
     lamp_change: float = 0.0            # Sigma of the closing reference / Sigma - 1 (0 without one)
-    reference_times_s: tuple = ()       # rig time (mid) of the opening and the closing raster
+    lamp_change_sigma: float = 0.0      # its noise, from the two rasters' own sigmas
+    reference_times_s: tuple = ()       # rig time (mid) of the opening and (if any) the closing raster
     gains: GainCalibration = dataclasses.field(default_factory=GainCalibration.nominal)
+    lamp_stability: LampStability = DEFAULT_LAMP_STABILITY
+
+    @property
+    def has_closing_reference(self) -> bool:
+        return len(self.reference_times_s) == 2 and self.reference_times_s[1] > self.reference_times_s[0]
+
+    @property
+    def lamp_jump_seen(self) -> bool | None:
+        """Whether the closing raster disagrees with the opening one (an arc jump came
+        between them); None without a closing raster."""
+        return None if not self.has_closing_reference else not rasters_agree(self.lamp_change,
+                                                                             self.lamp_change_sigma)
 
     def gain_rel_uncertainty(self, samples: list[SweepSamples]) -> float:
         """Relative uncertainty of a result made of these samples from the calibrated gain
@@ -63,6 +78,8 @@ class Calibration:
                 "detector_offsets_deg": dataclasses.asdict(self.offsets),
                 "dark": self.dark.to_dict(), "proportional_noise": self.proportional_noise,
                 "lamp_rel_uncertainty": self.lamp_rel_uncertainty, "lamp_change": self.lamp_change,
+                "lamp_change_sigma": self.lamp_change_sigma, "lamp_jump_seen": self.lamp_jump_seen,
+                "lamp_stability": self.lamp_stability.to_dict(),
                 "reference_times_s": list(self.reference_times_s),
                 "lag_checks": [dict(dataclasses.asdict(c), offset_deg=c.offset_deg, offset_raw_deg=c.offset_raw_deg,
                                     measured_delay_s=c.measured_delay_s) for c in self.lag_checks]}
@@ -83,8 +100,9 @@ def _r0(run, group, dark) -> tuple[float, float]:
     return float(ref.mean()), float(ref.std(ddof=1) / np.sqrt(len(ref)))
 
 
-def calibrate(run: RawRun) -> Calibration:
-    """Dark, reference beam and lag checks of a raw file."""
+def calibrate(run: RawRun, lamp_stability: LampStability | None = None) -> Calibration:
+    """Dark, reference beam and lag checks of a raw file.  lamp_stability: the rig's
+    constants for the lamp term (lamp_stability.py; default the simulated rig's)."""
     electronics = Electronics.from_metadata(run.attr("electronics"))
     scales = run_scales(run)
     dark = dark_from_sweeps(run.sweeps("dark"))
@@ -106,7 +124,9 @@ def calibrate(run: RawRun) -> Calibration:
     if len(raster) < 3:
         raise ValueError(f"{run.path}: the reference raster has {len(raster)} sweeps; at least 3 are needed")
     reference = reference_from_raster(raster, r0, r0_sigma)
-    cal = Calibration(electronics, dark, reference, reference.offsets, scales, gains=gains)
+    cal = Calibration(electronics, dark, reference, reference.offsets, scales, gains=gains,
+                      lamp_stability=lamp_stability or DEFAULT_LAMP_STABILITY,
+                      reference_times_s=(_mid_time(groups, "raster", superseded),))
     lag_groups = run.sweeps("calibration")
     if lag_groups:
         comp = _samples(run, "calibration", electronics, dark, scales, r0, lag=True)
@@ -120,6 +140,7 @@ def calibrate(run: RawRun) -> Calibration:
     if len(closing) >= 3:
         again = reference_from_raster(closing, r0, r0_sigma)
         cal.lamp_change = again.sigma_a_sr / reference.sigma_a_sr - 1.0
+        cal.lamp_change_sigma = float(np.hypot(reference.sigma_rel_uncertainty, again.sigma_rel_uncertainty))
         cal.lamp_rel_uncertainty = abs(cal.lamp_change) / np.sqrt(2.0)
         cal.reference_times_s = (_mid_time(groups, "raster", superseded),
                                  _mid_time(groups, "closing:raster", superseded))
@@ -137,14 +158,21 @@ def lamp_interpolation(cal: Calibration, t_start_s: float, t_end_s: float) -> tu
     """Scale of Sigma for an incidence measured from t_start to t_end, and its relative sigma.
 
     Between the opening and the closing reference the lamp normalisation (detector over
-    reference cell) changed by `lamp_change`; arc jumps do that, at unknown instants.
+    reference cell) changed by d = `lamp_change`; arc jumps do that, at unknown instants.
     For one jump at a time uniform between the two references, the incidence's error is
     the change times the fraction of its samples taken after the jump: its mean is
-    applied (Sigma interpolated in time), its spread is the uncertainty.  Without a
-    closing reference: no correction, and the run's own lamp_rel_uncertainty (0).
+    applied (Sigma interpolated in time), its spread is the uncertainty.  The change's
+    size is d when the rasters agree (no jump), else the larger of d and what the rig's
+    history says a jump run of this span sees (lamp_stability.py: several jumps can
+    return near the opening value while the incidence was measured between them).
+    Without a closing reference: no correction, and the rig's open-ended expectation for
+    the time since the opening raster.
     """
-    if len(cal.reference_times_s) != 2 or cal.reference_times_s[1] <= cal.reference_times_s[0]:
-        return 1.0, cal.lamp_rel_uncertainty
+    st = cal.lamp_stability
+    if not cal.has_closing_reference:
+        t0 = cal.reference_times_s[0] if cal.reference_times_s else t_start_s
+        elapsed = 0.5 * (t_start_s + t_end_s) - t0
+        return 1.0, float(np.sqrt(st.open_ended_change_sq(elapsed)))
     t0, t1 = cal.reference_times_s
     span = t1 - t0
     a = float(np.clip((t_start_s - t0) / span, 0.0, 1.0))
@@ -152,7 +180,8 @@ def lamp_interpolation(cal: Calibration, t_start_s: float, t_end_s: float) -> tu
     mean = a + b / 2.0
     var = max(a + b / 3.0 - mean * mean, 0.0)
     d = cal.lamp_change
-    return 1.0 + mean * d, abs(d) * float(np.sqrt(var)) / (1.0 + mean * d)
+    size_sq = d * d if not cal.lamp_jump_seen else max(d * d, st.expected_change_sq(span))
+    return 1.0 + mean * d, float(np.sqrt(size_sq * var)) / (1.0 + mean * d)
 
 
 def brtf_points(samples: list[SweepSamples], cal: Calibration, c_rel: float):
@@ -234,9 +263,12 @@ def grid_of(inc: IncidenceBRTF, max_edge_deg: float = 12.0):
     return g.theta_deg, g.phi_deg, np.ma.filled(g.values, 0.0), g.supported
 
 
-def reduce_run(path) -> tuple[ReducedRun, Calibration]:
+def reduce_run(path, lamp_stability: LampStability | None = None) -> tuple[ReducedRun, Calibration]:
+    """Reduces the raw file at `path`: every incidence's BRTF and tau/rho budgets, and the
+    calibration they used.  lamp_stability: the rig's lamp constants (default the
+    simulated rig's; `gonio lamp-stability` measures a real rig's)."""
     with RawRun(path) as run:
-        cal = calibrate(run)
+        cal = calibrate(run, lamp_stability)
         measured = []
         for group in run.incidences():
             measured += _samples(run, group, cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)

@@ -40,6 +40,22 @@ def beam_center(samples) -> tuple[float, float, float]:
     return float(np.sum(az[m] * w) / w.sum()), float(np.sum(el[m] * w) / w.sum()), float(peak)
 
 
+def beam_extent_deg(samples, center_az_deg: float, center_el_deg: float, fraction: float = 1e-5) -> float:
+    """How far from its centre (deg, along the finder's passes) the beam is still above
+    `fraction` of its peak: what the raster must cover for Sigma to miss less than ~1e-7
+    of the beam (a 25-mm beam reaches 1.9 deg at 1e-5, beyond a fixed 1.5-deg raster,
+    which missed 2.9e-4 of it)."""
+    peak = max(float(np.max(s.current_a[s.usable])) for s in samples if s.usable.any())
+    extent = 0.0
+    for s in samples:
+        m = s.usable & (s.current_a > fraction * peak)
+        if not m.any():
+            continue
+        d = np.hypot(s.angles_deg[3][m] - center_az_deg, s.angles_deg[4][m] - center_el_deg)
+        extent = max(extent, float(d.max()))
+    return extent
+
+
 def _sweep_integral(s) -> tuple[float, float, float]:
     """Integral of I cos(e) de along one elevation sweep (rad), and its noise variance."""
     el = np.radians(s.angles_deg[4][s.usable])

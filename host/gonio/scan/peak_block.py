@@ -27,6 +27,7 @@ incidence) are left alone: a 0.02-deg shift is nothing against their degrees of 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -53,7 +54,8 @@ CHECK_CENTROID_DEG = 3e-3  # shift of its centroid along the line
 CHECK_REL_REFERENCE = 2e-3 # the reference raster's check runs on nominal gains (the run's own
                            # gain ratios come later), so its passes may switch stages apart
 CHECK_LIT = 1e-3           # the check compares the line where it is above this of its maximum
-ALONG_DEG = 0.01           # samples along the block's lines: dense, so that the samples
+BLOCK_SPACING_DEG = 0.1    # the block's lines, as the reference raster's (scan/standard.py)
+ALONG_DEG = 0.0025           # samples along the block's lines: dense, so that the samples
                            # set aside while the amplifier settles after a gain switch (seven
                            # decades in a degree for a delta) leave no holes in the check line
 
@@ -161,35 +163,63 @@ def _steepest(lines: list[tuple[MeasuredLine, tuple[float, float]]]) -> int:
     return idx[int(np.argmax(slope))]
 
 
+def grid_lines(box: PeakBox, spacing_deg: float = BLOCK_SPACING_DEG) -> list[float]:
+    """u of the block's elevation lines: evenly spaced across the box, centred on it."""
+    n = int(math.floor((box.u_deg[1] - box.u_deg[0]) / spacing_deg + 1e-9)) + 1
+    mid = 0.5 * (box.u_deg[0] + box.u_deg[1])
+    return [mid + (k - 0.5 * (n - 1)) * spacing_deg for k in range(n)]
+
+
+def _flank_u(look: Look, frame: Frame, found, box: PeakBox) -> float:
+    """u of the steepest flank: from the measured elevation lines across the box where
+    there are enough of them (_steepest), else one density-weighted sigma off the centroid."""
+    if sum(1 for ln, _ in found if ln.family == "E") >= 3:
+        k = _steepest([(ln, iv) for ln, iv in found if ln.family == "E"])
+        return [ln for ln, _ in found if ln.family == "E"][k].c_deg
+    u = frame.u_of_azimuth(look.azimuth_deg)
+    m = box.contains(look.azimuth_deg, look.elevation_deg)
+    w = np.clip(_density(look)[m], 0.0, None)
+    uc = float(np.sum(w * u[m]) / w.sum())
+    return uc - float(np.sqrt(np.sum(w * (u[m] - uc) ** 2) / w.sum()))
+
+
 def block_plan(look: Look, inc: Incidence, box: PeakBox, attempt: int = 1,
                start_deg: tuple[float, float] = (180.0, 0.0), max_rate_hz: int = 2000) -> Plan | None:
-    """The lines measured across the box, measured again in one go: the steepest flank
-    line first and, as the check, last; the rest routed between them."""
+    """The box measured again in one go, as a raster of evenly spaced elevation lines
+    (grid_lines), the steepest flank line first and, as the check, last; the rest
+    routed between them.  None when the strategy's data show no lines across the box
+    or the raster would have more than MAX_LINES lines.
+
+    Evenly spaced, because the trapezoid rule across lines is then as accurate on a
+    smooth peak as it is on the reference raster's (the rule's h^2 terms cancel over a
+    peak that vanishes at both ends), while the strategy's own lines, refined where they
+    were, are not: re-measuring those left tau_dh of clear glass -2.4e-4 off with a 5-mm
+    beam and an empty holder -2.0e-4 off with the 10-mm beam, on an ideal rig."""
     frame = Frame(inc)
     found = [(ln, iv) for ln in measured_lines(look, frame) if (iv := _in_box(ln, box)) is not None]
-    if len(found) < 2 or len(found) > MAX_LINES:
+    us = grid_lines(box)
+    if len(found) < 2 or len(us) > MAX_LINES:
         return None
-    first = _steepest(found)
+    flank = _flank_u(look, frame, found, box)
+    first = int(np.argmin([abs(u - flank) for u in us]))
     tag = f"block{attempt}"
+    e0, e1 = box.e_deg
+    v = min(sweep_velocity_deg_s(e1 - e0), ALONG_DEG * max_rate_hz)
 
-    def sweeps_of(ln: MeasuredLine, iv, name):
-        v = min(sweep_velocity_deg_s(iv[1] - iv[0]), ALONG_DEG * max_rate_hz)
-        return line_sweeps(frame, Line(ln.family, ln.c_deg, iv[0], iv[1]), v, ALONG_DEG, name, max_rate_hz)
+    def sweeps_of(k: int, name: str):
+        return line_sweeps(frame, Line("E", us[k], e0, e1), v, ALONG_DEG, name, max_rate_hz)
 
-    check = sweeps_of(*found[first], f"{tag}:check")
+    check = sweeps_of(first, f"{tag}:check")
     if not check:
         return None
     # of the check line's alternatives (either side of the azimuth seam) the one on the
     # side the detector is on: crossing the seam is a move of ~18 s
-    head = min(check[0], key=lambda sw: abs((sw.fixed[3] if sw.axis == 4 else sw.start_deg) - start_deg[0]))
-    rest = [alts for k, (ln, iv) in enumerate(found) if k != first
-            for alts in sweeps_of(ln, iv, f"{tag}:{ln.family}{k}")]
-    end_az = head.fixed[3] if head.axis == 4 else head.end_deg
-    end_el = head.end_deg if head.axis == 4 else head.fixed[4]
-    middle = order_sweeps(rest, end_az, end_el)
+    head = min(check[0], key=lambda sw: abs(sw.fixed[3] - start_deg[0]))
+    rest = [alts for k in range(len(us)) if k != first for alts in sweeps_of(k, f"{tag}:E{k}")]
+    middle = order_sweeps(rest, head.fixed[3], head.end_deg)
     tail = dataclasses.replace(head, tag=f"{tag}:check-again")
     return Plan([head] + middle + [tail], [(inc.theta_in_deg, inc.phi_in_deg)], "peak-block",
-                {"box": box.to_dict(), "attempt": attempt})
+                {"box": box.to_dict(), "attempt": attempt, "spacing_deg": BLOCK_SPACING_DEG})
 
 
 @dataclasses.dataclass(frozen=True)

@@ -21,7 +21,11 @@ def dark_plan(rate_hz: int = 2000, seconds: float = 0.25, positions=DARK_POSITIO
                                                        "positions": [list(p) for p in positions]})
 
 
-def reference_finder_plan(rate_hz: int = 2000, half_width_deg: float = 3.0, velocity_deg_s: float = 10.0) -> Plan:
+FINDER_HALF_WIDTH_DEG = 3.0
+
+
+def reference_finder_plan(rate_hz: int = 2000, half_width_deg: float = FINDER_HALF_WIDTH_DEG,
+                          velocity_deg_s: float = 10.0) -> Plan:
     """Two crossing passes through the nominal straight-through direction (azimuth 180,
     elevation 0) to find the beam before the fine raster."""
     fixed = ((1, 0.0), (2, 0.0))

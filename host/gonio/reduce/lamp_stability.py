@@ -1,0 +1,199 @@
+"""How far the lamp normalisation can move between two reference rasters: a rig
+constant from the rig's own history, and the Type-B term it gives each incidence.
+
+A sample's BRTF is its detector current over the reference cell's (eq. 3.3), scaled to
+the reference beam's integral Sigma measured at the opening raster.  Drift and flicker
+reach both detectors alike and cancel; an arc jump does not: it moves and widens the
+beam, and the reference cell behind its field stop sees a different share of it (the
+1995 rig's "Springen des Lichtbogens").  The normalisation is therefore piecewise
+constant, changing at jumps the host does not see, and a run with a closing raster
+observes only the net change d between the two rasters.
+
+One observed d is a poor measure of what happened in between: two jumps can return the
+normalisation near its opening value while the incidence was measured in the state
+between them (the budget then said 7e-5 where the error was 8.4e-4).  The rig's history
+says what to expect: over many runs, the share of runs whose two rasters agree gives the
+jump rate lambda (P(no jump in S) = exp(-lambda S)), and the changes of the others give
+the rms change per jump s, under the model of independent changes at Poisson times:
+
+    E[d^2 | at least one jump in S] = s^2 lambda S / (1 - exp(-lambda S)).
+
+For an incidence, pipeline.lamp_interpolation uses max(d^2, that expectation) as the
+squared size of the change when the rasters disagree (a jump happened), d^2 when they
+agree (no jump: nothing to add), and s^2 lambda (t - t_open) without a closing raster.
+
+`gonio lamp-stability RAW...` estimates the constants from a rig's raw files and writes
+them to a JSON file that `gonio reduce --lamp-stability FILE` uses.  DEFAULT is the
+simulated rig's, from the 600 runs of bench/tau_coverage.py (docs/measuring.md).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import pathlib
+
+import numpy as np
+from scipy import optimize
+
+# The two rasters agree to this (relative) when no jump came between them: their own
+# noise is ~1e-7 (pipeline.calibrate's sigma_rel_uncertainty), drift and flicker cancel;
+# the smallest change of a jump in the simulated lamp's history is ~3e-5 (0.1 % of runs
+# below it), so a smaller threshold would take noise for jumps and a larger one would
+# miss them.
+AGREE_FLOOR_REL = 2.0e-5
+AGREE_SIGMAS = 5.0
+
+
+def rasters_agree(change: float, sigma_change: float = 0.0) -> bool:
+    """Whether an observed normalisation change (closing Sigma / opening Sigma - 1) is
+    consistent with no arc jump between the two rasters."""
+    return abs(change) <= max(AGREE_FLOOR_REL, AGREE_SIGMAS * sigma_change)
+
+
+@dataclasses.dataclass(frozen=True)
+class LampStability:
+    jump_rate_per_s: float      # lambda: arc jumps per second of rig time
+    change_rms_rel: float       # s: rms relative change of the normalisation per jump
+    runs: int = 0               # how many runs (opening and closing raster) it came from
+    runs_with_jump: int = 0
+    source: str = ""
+
+    def __post_init__(self):
+        for name in ("jump_rate_per_s", "change_rms_rel"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"lamp stability: {name} = {v!r}, expected a finite number >= 0")
+
+    def expected_change_sq(self, span_s: float) -> float:
+        """E[d^2 | at least one jump within span_s]: the squared change a run whose rasters
+        disagree should expect between them."""
+        x = self.jump_rate_per_s * max(float(span_s), 0.0)
+        if x <= 0.0:
+            return self.change_rms_rel**2
+        return self.change_rms_rel**2 * x / -math.expm1(-x)
+
+    def open_ended_change_sq(self, elapsed_s: float) -> float:
+        """E[d^2] after elapsed_s without a second raster to compare with."""
+        return self.change_rms_rel**2 * self.jump_rate_per_s * max(float(elapsed_s), 0.0)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict, source: str = "") -> "LampStability":
+        missing = {"jump_rate_per_s", "change_rms_rel"} - set(d)
+        if missing:
+            raise ValueError(f"lamp stability{' ' + source if source else ''}: missing {sorted(missing)}; "
+                             f"expected jump_rate_per_s and change_rms_rel (as `gonio lamp-stability` writes)")
+        return cls(float(d["jump_rate_per_s"]), float(d["change_rms_rel"]), int(d.get("runs", 0)),
+                   int(d.get("runs_with_jump", 0)), str(d.get("source", source)))
+
+    @classmethod
+    def load(cls, path) -> "LampStability":
+        p = pathlib.Path(path)
+        try:
+            d = json.loads(p.read_text())
+        except (OSError, json.JSONDecodeError) as e:
+            raise ValueError(f"lamp stability file {p}: {e}") from None
+        return cls.from_dict(d, str(p))
+
+
+def estimate(spans_s, changes, sigma_changes=None, source: str = "") -> LampStability:
+    """lambda and s from runs' raster spans S_i (s) and observed changes d_i.
+
+    lambda maximises the likelihood of which runs saw a jump (P = 1 - exp(-lambda S));
+    s^2 = sum d_i^2 / sum g(lambda S_i) over those runs, g(x) = x / (1 - exp(-x)), the
+    moment estimate of the formula in the module docstring."""
+    S = np.asarray(spans_s, dtype=float)
+    d = np.asarray(changes, dtype=float)
+    sd = np.zeros_like(d) if sigma_changes is None else np.asarray(sigma_changes, dtype=float)
+    if S.shape != d.shape or sd.shape != d.shape or S.ndim != 1:
+        raise ValueError(f"lamp stability: spans {S.shape}, changes {d.shape} and sigmas {sd.shape}: "
+                         f"expected three equal 1-D arrays, one entry per run")
+    if len(S) < 10:
+        raise ValueError(f"lamp stability from {len(S)} runs: expected at least 10 runs with an opening "
+                         f"and a closing raster (the jump rate is a count)")
+    if not np.all(np.isfinite(S) & (S > 0)) or not np.all(np.isfinite(d)):
+        raise ValueError("lamp stability: expected finite changes and spans > 0 s")
+    jump = np.array([not rasters_agree(a, b) for a, b in zip(d, sd)])
+    n_jump = int(jump.sum())
+    if n_jump == 0:
+        raise ValueError(f"lamp stability: none of the {len(S)} runs saw the normalisation change "
+                         f"(|d| <= {AGREE_FLOOR_REL:g}): no jump rate can be estimated; measure over longer runs")
+    if n_jump == len(S):
+        raise ValueError(f"lamp stability: every one of the {len(S)} runs saw a change: the jump rate is "
+                         f"unbounded from these; include shorter runs")
+
+    def neg_log_likelihood(log_lam):
+        x = np.exp(log_lam) * S
+        return -(np.sum(np.log(-np.expm1(-x[jump]))) - np.sum(x[~jump]))
+
+    guess = math.log(-math.log(1.0 - n_jump / len(S)) / float(np.mean(S)))
+    res = optimize.minimize_scalar(neg_log_likelihood, bounds=(guess - 5.0, guess + 5.0), method="bounded")
+    lam = float(np.exp(res.x))
+    x = lam * S[jump]
+    s2 = float(np.sum(d[jump] ** 2) / np.sum(x / -np.expm1(-x)))
+    return LampStability(lam, math.sqrt(s2), len(S), n_jump, source)
+
+
+# The simulated rig (default lamp: arc_jump_interval_s 300, arc_jump_pct 1, 10 mm beam):
+# `gonio lamp-stability` over the 600 raw files of `bench/tau_coverage.py --keep-raw`
+# (seeds 0-99 x six samples, commit 74934ca).
+DEFAULT = LampStability(jump_rate_per_s=2.55e-3, change_rms_rel=5.3e-4, runs=0, runs_with_jump=0,
+                        source="provisional, from bench/results/coverage.json of a371e1a")
+
+
+@dataclasses.dataclass(frozen=True)
+class RasterPair:
+    """What one raw file says about the lamp: its two rasters' span and change."""
+    path: str
+    span_s: float
+    change: float
+    sigma_change: float
+
+
+def raster_pair(path) -> RasterPair | None:
+    """The opening and closing rasters of a raw file (None when it has no closing one)."""
+    from ..storage.raw import RawRun
+    from .pipeline import calibrate
+    with RawRun(path) as run:
+        cal = calibrate(run)
+    if not cal.has_closing_reference:
+        return None
+    t0, t1 = cal.reference_times_s
+    return RasterPair(str(path), t1 - t0, cal.lamp_change, cal.lamp_change_sigma)
+
+
+def from_raw_files(paths, jobs: int = 1, progress=None) -> tuple[LampStability, list[RasterPair], dict]:
+    """Estimates the rig's LampStability from its raw files.  Returns it, the pairs it
+    used and {path: why it was left out} for files without a closing raster or that
+    could not be calibrated (one bad file does not lose the others)."""
+    from concurrent.futures import ProcessPoolExecutor
+    paths = [str(p) for p in paths]
+    pairs, skipped = [], {}
+
+    def take(p, result):
+        if isinstance(result, Exception):
+            skipped[p] = f"{type(result).__name__}: {result}"
+        elif result is None:
+            skipped[p] = "no closing raster"
+        else:
+            pairs.append(result)
+        if progress:
+            progress(p)
+
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            futures = {p: pool.submit(raster_pair, p) for p in paths}
+            for p, f in futures.items():
+                take(p, f.exception() or f.result())
+    else:
+        for p in paths:
+            try:
+                take(p, raster_pair(p))
+            except (OSError, ValueError, KeyError) as e:
+                take(p, e)
+    st = estimate([q.span_s for q in pairs], [q.change for q in pairs], [q.sigma_change for q in pairs],
+                  source=f"{len(pairs)} raw files")
+    return st, pairs, skipped
