@@ -17,6 +17,7 @@ from gonio.driver.bus_uri import parse_bus_uri  # noqa: E402
 from gonio.driver.device import Device  # noqa: E402
 from gonio.measure import MeasureOptions, measure  # noqa: E402
 from gonio.reduce.pipeline import reduce_run  # noqa: E402
+from gonio.scan import peak_block  # noqa: E402
 from gonio.scan.refine import Refine  # noqa: E402
 from gonio_sim import truth  # noqa: E402
 from gonio_sim.lamp import Lamp  # noqa: E402
@@ -34,7 +35,7 @@ def attempt_windows(path):
 @pytest.mark.parametrize("seed", [1, 2])
 def test_the_check_fails_exactly_the_attempts_during_which_the_lamp_jumped(tmp_path, seed):
     # a raster of 15 elevation lines 0.1 deg apart over a clear sample's delta, and a lamp
-    # that jumps every 20 s on average: the 9-s block meets a jump about every other time
+    # that jumps every 20 s on average: the ~20-s block meets a jump more often than not
     interval = 20.0
     raster = np.round(np.arange(179.3, 180.71, 0.1), 6)
     path = measure_run(tmp_path / "clear.h5", "clear", 0.0, SweepsThroughBeam(3.0, 10.0, azimuths_deg=raster),
@@ -47,8 +48,17 @@ def test_the_check_fails_exactly_the_attempts_during_which_the_lamp_jumped(tmp_p
         assert check["stable"] == (not j), (t0 * 1e-6, t1 * 1e-6, check)
         if j:   # a jump's shift is ~0.02 deg: percents on the flank line, or mdeg along it
             assert abs(check["change_rel"]) > 1e-2 or abs(check["shift_deg"]) > 3e-3
-    assert rec["accepted"] == rec["attempts"][-1]["sweeps"] and windows[-1][2]["stable"]
-    assert len(rec["accepted"]) == len(raster) + 1        # every raster line, the check line twice
+    assert rec["accepted"] == rec["attempts"][-1]["sweeps"]
+    if not windows[-1][2]["stable"]:
+        # every attempt met a jump (seed 2: the ~20-s block against jumps every 20 s):
+        # the last one is used, and the file says so
+        assert len(windows) == peak_block.MAX_ATTEMPTS
+        with h5py.File(path) as f:
+            events = json.loads(f.attrs["events"])
+        assert any("beam moved in each of" in e.get("warning", "") for e in events), events
+    # the box rastered evenly (its own lines, not the strategy's 15), the check line twice
+    box = peak_block.PeakBox.from_dict(rec["box"])
+    assert len(rec["accepted"]) == len(peak_block.grid_lines(box)) + 1 > len(raster) + 1
 
 
 def test_a_raster_split_by_an_arc_jump_comes_out_right_after_the_block(tmp_path):
