@@ -4,7 +4,8 @@
     gonio home     [--bus URI] [--axes 1,2,3,4]   enable and home axes
     gonio plan     --strategy S --theta-in 30     print and cost a plan without a rig
     gonio measure  --sample NAME --theta-in 0,30,60 --strategy S -o run.h5
-    gonio reduce   run.h5 -o brtf.h5
+    gonio reduce   run.h5 -o brtf.h5 [--lamp-stability lamp.json]
+    gonio lamp-stability RAW... -o lamp.json     the rig's arc-jump rate and change per jump
     gonio integrate FILE... [--json]              tau_dh +- sigma per incidence
     gonio fit      FILE --model cosgauss -o fit.json
     gonio export   FILE --format F -o OUT [--fit fit.json]

@@ -117,6 +117,28 @@ def test_delta_like_peak_tau_and_position(tmp_path, sample, theta_in):
         assert abs(b.value - true) <= 8.0 * b.sigma, f"{sample}: {_tau_line(inc, true)}"
 
 
+@pytest.mark.parametrize("diameter_mm, raster_deg", [(5.0, 1.5), (25.0, 2.2)])
+def test_clear_glass_with_the_narrowest_and_the_widest_beam(tmp_path, diameter_mm, raster_deg):
+    # the reference raster must cover the beam: a fixed +-1.5-deg raster missed 2.9e-4 of
+    # a 25-mm beam (tau +5.7e-4 high); the finder now sizes it (1e-5 of the peak + 0.3
+    # deg).  And the peak block must integrate the beam as the raster does: with the
+    # strategy's uneven lines at 0.01 deg along, a 5-mm beam came out -2.4e-4, the 10-mm
+    # one +3.5e-5 (the samples set aside after each gain switch left wider holes on the
+    # flanks than in the reference raster's 0.0025-deg lines).  Ideal rig: the rules alone.
+    import h5py
+    import json
+    raw = measure_run(tmp_path / "clear.h5", "clear", 0.0, Refine(), seed=3, ideal=1, beam_diameter_mm=diameter_mm)
+    with h5py.File(raw) as f:
+        lines = [json.loads(f["reference"][n].attrs["sweep"]) for n in f["reference"]]
+    raster = [s for s in lines if s["tag"].startswith("raster:")]
+    half = max(abs(s["fixed_deg"][2][1] - raster[len(raster) // 2]["fixed_deg"][2][1]) for s in raster)
+    assert half == pytest.approx(raster_deg, abs=0.1)
+    run, _ = reduce_run(raw)
+    inc = run.incidences[0]
+    true = truth.tau_dh("clear", 0.0)
+    assert abs(inc.tau.value / true - 1) < 1e-4, _tau_line(inc, true)
+
+
 STEADY_LAMP = {"arc_jump_interval_s": 1e7}   # no arc jump within the run (drift and flicker stay)
 
 

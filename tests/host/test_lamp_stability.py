@@ -47,8 +47,8 @@ def test_estimate_recovers_the_jump_rate_and_the_change_per_jump():
 
 def test_rasters_agree_within_their_noise_and_not_beyond():
     assert rasters_agree(1e-7)
-    assert rasters_agree(-1.5e-5)
-    assert not rasters_agree(5e-5)
+    assert rasters_agree(-2.5e-6)
+    assert not rasters_agree(1.5e-5)
     assert rasters_agree(5e-5, sigma_change=2e-5)       # noisy rasters: 5 sigma
     assert not rasters_agree(5e-4, sigma_change=2e-5)
 

@@ -36,12 +36,12 @@ import pathlib
 import numpy as np
 from scipy import optimize
 
-# The two rasters agree to this (relative) when no jump came between them: their own
-# noise is ~1e-7 (pipeline.calibrate's sigma_rel_uncertainty), drift and flicker cancel;
-# the smallest change of a jump in the simulated lamp's history is ~3e-5 (0.1 % of runs
-# below it), so a smaller threshold would take noise for jumps and a larger one would
-# miss them.
-AGREE_FLOOR_REL = 2.0e-5
+# The two rasters agree to this (relative) when no jump came between them: drift and
+# flicker cancel, their noise is ~1e-8..1e-7 (ReferenceBeam.noise_rel; the raster
+# spacing's part is the same for both and cancels).  Over 600 runs of the simulated rig
+# the changes fall in two groups with nothing between: 251 runs below 1e-6, the others
+# from 1.6e-5 up (the smallest share change of a jump).
+AGREE_FLOOR_REL = 3.0e-6
 AGREE_SIGMAS = 5.0
 
 

@@ -20,7 +20,7 @@ from .lag import LagCheck, lag_check
 from .lamp_stability import DEFAULT as DEFAULT_LAMP_STABILITY
 from .lamp_stability import LampStability, rasters_agree
 from .noise import proportional_noise
-from .reference import ReferenceBeam, reference_from_raster
+from .reference import ReferenceBeam, raster_integral, reference_from_raster
 from .samples import SweepSamples, sweep_samples
 
 # Exit directions closer than 1 deg to the sample plane are left to the missing-band
@@ -140,7 +140,8 @@ def calibrate(run: RawRun, lamp_stability: LampStability | None = None) -> Calib
     if len(closing) >= 3:
         again = reference_from_raster(closing, r0, r0_sigma)
         cal.lamp_change = again.sigma_a_sr / reference.sigma_a_sr - 1.0
-        cal.lamp_change_sigma = float(np.hypot(reference.sigma_rel_uncertainty, again.sigma_rel_uncertainty))
+        # noise only: the spacing part is the same for two rasters of one beam and cancels
+        cal.lamp_change_sigma = float(np.hypot(reference.noise_rel, again.noise_rel))
         cal.lamp_rel_uncertainty = abs(cal.lamp_change) / np.sqrt(2.0)
         cal.reference_times_s = (_mid_time(groups, "raster", superseded),
                                  _mid_time(groups, "closing:raster", superseded))
@@ -231,24 +232,52 @@ def keep_peak_block(samples: list[SweepSamples], groups, record: dict | None) ->
     return dropped
 
 
+def block_raster(samples: list[SweepSamples], groups, record: dict | None, cal: Calibration):
+    """The accepted peak block as a raster (scan/peak_block.py): its sweeps (the check
+    line once) and the discretisation sigma of its integral in tau units (its halves,
+    reference.raster_integral, over Sigma); None without an accepted block."""
+    if not record or not record.get("accepted"):
+        return None
+    accepted = set(record["accepted"][:-1])       # the last sweep is the check line again
+    lines = [s for s, g in zip(samples, groups) if g.name in accepted and s.usable.sum() >= 3]
+    if len(lines) < 3:
+        return None
+    box = PeakBox.from_dict(record["box"])
+    _, _, spacing = raster_integral(lines, box.a0_deg)
+    return box, set(record["accepted"]), spacing / cal.reference.sigma_a_sr
+
+
 def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) -> IncidenceBRTF:
     g0 = run.f[group]
     samples = _samples(run, group, cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)
+    groups = run.sweeps(group)
     block = g0.attrs.get("peak_block")
-    keep_peak_block(samples, run.sweeps(group), json.loads(block) if block else None)
-    x, b, s, _, _, _ = brtf_points(samples, cal, c_rel)
+    record = json.loads(block) if block else None
+    keep_peak_block(samples, groups, record)
+    x, b, s, k, az, el = brtf_points(samples, cal, c_rel)
     if len(b) == 0:
         raise ValueError(f"{run.path}:{group} has no usable samples")
-    times = [json.loads(g.attrs["rig_time_s"]) for g in run.sweeps(group)]
+    times = [json.loads(g.attrs["rig_time_s"]) for g in groups]
     scale, rel_lamp = lamp_interpolation(cal, min(t[0] for t in times), max(t[1] for t in times))
     b, s = b / scale, s / scale
     merged = sphere.merge_directions(x, b, s)
     theta, phi = theta_phi_deg(merged.vectors)
     inc = IncidenceBRTF(float(g0.attrs["theta_in_deg"]), float(g0.attrs["phi_in_deg"]), theta, phi,
                         merged.values, merged.sigmas)
+    # the block's even raster has its own discretisation estimate (its halves), the rest
+    # of the hemisphere the quadratic rule's (sphere/integrate.py)
+    region, sigma_region = None, 0.0
+    raster = block_raster(samples, groups, record, cal)
+    if raster is not None:
+        box, names, sigma_region = raster
+        from_block = np.isin(k, [i for i, g in enumerate(groups) if g.name in names])
+        region = np.zeros(len(merged.values), dtype=bool)
+        np.logical_or.at(region, merged.inverse, from_block & box.contains(az, el))
+        sigma_region /= scale
     # Sigma and the gain ratios scale every point alike: both go into the reference term
     rel_scale = float(np.hypot(cal.reference.sigma_rel_uncertainty, cal.gain_rel_uncertainty(samples)))
-    return sphere.integrate_incidence(inc, rel_sigma_reference_beam=rel_scale, rel_sigma_lamp_reference=rel_lamp)
+    return sphere.integrate_incidence(inc, rel_sigma_reference_beam=rel_scale, rel_sigma_lamp_reference=rel_lamp,
+                                      raster_region=region, sigma_raster_region=sigma_region)
 
 
 GRID_THETA_DEG = np.arange(0.0, 180.0 + 1e-9, 1.0)

@@ -19,6 +19,7 @@ class ReferenceBeam:
     r0_counts: float               # mean dark-subtracted reference counts during the raster
     r0_rel_uncertainty: float
     peak_a: float
+    noise_rel: float = 0.0         # the noise part of sigma_rel_uncertainty alone
 
     @property
     def offsets(self) -> DetectorOffsets:
@@ -71,29 +72,37 @@ def _sweep_integral(s) -> tuple[float, float, float]:
     return float(np.sum(w * f)), float(np.sum((w * sd * np.cos(el)) ** 2)), float(np.median(s.angles_deg[3]))
 
 
+def _trapezoid_weights(x: np.ndarray) -> np.ndarray:
+    w = np.zeros_like(x)
+    d = np.diff(x)
+    w[:-1] += d / 2
+    w[1:] += d / 2
+    return w
+
+
+def raster_integral(samples, a0_deg: float = 180.0) -> tuple[float, float, float]:
+    """Integral of I cos(e) de du over a raster of elevation sweeps (one azimuth each;
+    A sr at r = 1 m), its noise, and its discretisation across the lines: the even and
+    the odd lines alone (twice the spacing) should agree, and half their difference
+    bounds what the trapezoid rule across lines misses.  Lines are ordered by
+    u = azimuth - a0_deg, wrapped, so that a raster across the azimuth seam is one."""
+    rows = [_sweep_integral(s) for s in samples]
+    u = np.mod(np.array([r[2] for r in rows]) - a0_deg + 180.0, 360.0) - 180.0
+    order = np.argsort(u)
+    u = np.radians(u[order])
+    f = np.array([rows[k][0] for k in order])
+    var = np.array([rows[k][1] for k in order])
+    wa = _trapezoid_weights(u)
+    integral = float(np.sum(wa * f))
+    noise = float(np.sqrt(np.sum(wa**2 * var)))
+    halves = [np.sum(_trapezoid_weights(u[k::2]) * f[k::2]) for k in (0, 1)]
+    return integral, noise, float(abs(halves[0] - halves[1]) / 2)
+
+
 def reference_from_raster(samples, r0_counts: float, r0_sigma_counts: float) -> ReferenceBeam:
     """samples: SweepSamples of the raster's elevation sweeps (one azimuth each)."""
-    rows = sorted((_sweep_integral(s) for s in samples), key=lambda r: r[2])  # by azimuth
-    az = np.radians([r[2] for r in rows])
-    f = np.array([r[0] for r in rows])
-    var = np.array([r[1] for r in rows])
-    wa = np.zeros_like(az)
-    da = np.diff(az)
-    wa[:-1] += da / 2
-    wa[1:] += da / 2
-    sigma = float(np.sum(wa * f))
-    noise = float(np.sqrt(np.sum(wa**2 * var)))
-    # the raster spacing: the even and the odd sweeps alone (twice the spacing) should agree
-    halves = []
-    for start in (0, 1):
-        sub = slice(start, None, 2)
-        a2, f2 = az[sub], f[sub]
-        w2 = np.zeros_like(a2)
-        d2 = np.diff(a2)
-        w2[:-1] += d2 / 2
-        w2[1:] += d2 / 2
-        halves.append(np.sum(w2 * f2))
-    spacing = abs(halves[0] - halves[1]) / 2
+    sigma, noise, spacing = raster_integral(samples)
     rel = float(np.hypot(noise, spacing) / sigma) if sigma > 0 else float("inf")
     caz, cel, peak = beam_center(samples)
-    return ReferenceBeam(caz, cel, sigma, rel, r0_counts, r0_sigma_counts / r0_counts if r0_counts else 0.0, peak)
+    return ReferenceBeam(caz, cel, sigma, rel, r0_counts, r0_sigma_counts / r0_counts if r0_counts else 0.0, peak,
+                         noise / sigma if sigma > 0 else float("inf"))

@@ -61,11 +61,15 @@ class HemisphereIntegral:
 
 
 def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 0.0,
-                         rel_sigma_lamp_reference: float = 0.0) -> HemisphereIntegral:
+                         rel_sigma_lamp_reference: float = 0.0, raster_region=None,
+                         sigma_raster_region: float = 0.0) -> HemisphereIntegral:
     """tau_dh (transmission) or rho_dh (reflection) of a prepared hemisphere, with its budget.
 
     rel_sigma_reference_beam, rel_sigma_lamp_reference: relative one-sigma of the
     reference-beam integral Sigma and of the lamp reference R0 (e.g. 0.002 for 0.2 %).
+    raster_region: (M,) bool per merged point, the points of an evenly spaced raster
+    (the peak block) whose discretisation error is sigma_raster_region (absolute, from
+    the raster's own halves) instead of |quadratic - trapezoid|; the two add in quadrature.
     """
     r_sig = as_nonnegative_scalar(rel_sigma_reference_beam, "rel_sigma_reference_beam")
     r_r0 = as_nonnegative_scalar(rel_sigma_lamp_reference, "rel_sigma_lamp_reference")
@@ -79,6 +83,11 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     value_trap = float(w_trap @ f)
     value_vor = float(w_vor @ f)
     value_quad = value_trap + quadratic_correction(tri, f)
+    if raster_region is not None:
+        sigma_disc = float(np.hypot(quadratic_correction(tri, f, exclude=raster_region),
+                                    as_nonnegative_scalar(sigma_raster_region, "sigma_raster_region")))
+    else:
+        sigma_disc = abs(value_quad - value_trap)
     measured_sr = float(w_trap.sum())
     band = estimate_missing_band(tri, f, measured_sr)
     value = value_trap + band.estimate
@@ -91,7 +100,7 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
         value=value,
         sigma_statistical=sigma_stat,
         sigma_reference=abs(value) * float(np.hypot(r_sig, r_r0)),
-        sigma_discretisation=abs(value_quad - value_trap),
+        sigma_discretisation=sigma_disc,
         sigma_missing=band.sigma,
         value_voronoi=value_vor,
         value_trapezoid=value_trap,
@@ -140,8 +149,13 @@ def rho_dh(theta_out_deg, phi_out_deg, brtf, sigma, *, rel_sigma_reference_beam:
 def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float = 0.0,
                         rel_sigma_lamp_reference: float = 0.0, sides=SIDES,
                         merge_tol_rad: float = DEFAULT_MERGE_TOL_RAD,
-                        equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD) -> IncidenceBRTF:
+                        equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD,
+                        raster_region=None, sigma_raster_region: float = 0.0) -> IncidenceBRTF:
     """A copy of `inc` with tau and rho (TauBudget) and solid_angle_sr filled.
+
+    raster_region: (N,) bool per point of `inc`, an evenly spaced raster with its own
+    discretisation sigma_raster_region (absolute, in tau) -- see integrate_hemisphere; it
+    goes to the hemisphere that holds the raster's points.
 
     A side in `sides` with no measured point gets None; a side not in `sides` keeps
     what `inc` had.  solid_angle_sr is each point's Voronoi cell in its hemisphere
@@ -161,8 +175,17 @@ def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float =
         except EmptyHemisphereError:
             out["tau" if side == TRANSMISSION else "rho"] = None
             continue
+        region, sigma_region = None, 0.0
+        if raster_region is not None:
+            flags = np.asarray(raster_region, dtype=bool)
+            if flags.shape != (len(inc.brtf),):
+                raise ValueError(f"raster_region has shape {flags.shape}, expected ({len(inc.brtf)},)")
+            region = np.zeros(len(hemi.merged.values), dtype=bool)
+            np.logical_or.at(region, hemi.merged.inverse, flags[hemi.source_index])
+            sigma_region = sigma_raster_region if region.any() else 0.0
         res = integrate_hemisphere(hemi, rel_sigma_reference_beam=rel_sigma_reference_beam,
-                                   rel_sigma_lamp_reference=rel_sigma_lamp_reference)
+                                   rel_sigma_lamp_reference=rel_sigma_lamp_reference,
+                                   raster_region=region, sigma_raster_region=sigma_region)
         out["tau" if side == TRANSMISSION else "rho"] = res.budget
         psi = voronoi_solid_angles_sr(hemi.require_triangulation(), "hemisphere")
         share = psi / hemi.merged.counts

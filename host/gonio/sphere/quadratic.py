@@ -53,12 +53,24 @@ def vertex_gradients(tri: HemisphereTriangulation, values: np.ndarray) -> np.nda
     return g - np.einsum("ij,ij->i", g, v)[:, None] * v
 
 
-def quadratic_correction(tri: HemisphereTriangulation, values: np.ndarray) -> float:
-    """Q - T: the quadratic rule minus the trapezoid rule for the cosine-weighted integral of `values`."""
+def quadratic_correction(tri: HemisphereTriangulation, values: np.ndarray, exclude=None) -> float:
+    """Q - T: the quadratic rule minus the trapezoid rule for the cosine-weighted integral of `values`.
+
+    exclude: (N,) bool per vertex; triangles with all three vertices excluded are left
+    out of the sum (a region whose discretisation error is estimated otherwise: the peak
+    block's even raster, where the trapezoid rule across lines is far better than O(h^2)
+    and the gradients of a 40:1 anisotropic sampling make Q - T meaningless)."""
     v, t = tri.vertices, tri.triangles
     if len(t) == 0:
         return 0.0
-    g = vertex_gradients(tri, values)
+    if exclude is not None:
+        ex = np.asarray(exclude, dtype=bool)
+        if ex.shape != (len(v),):
+            raise ValueError(f"exclude has shape {ex.shape}, expected ({len(v)},): one flag per vertex")
+        t = t[~ex[t].all(axis=1)]
+        if len(t) == 0:
+            return 0.0
+    g = vertex_gradients(tri, values)   # from every triangle, excluded ones too
     corr = np.zeros(len(t))
     for i, j in ((0, 1), (1, 2), (2, 0)):
         corr += np.einsum("ij,ij->i", g[t[:, i]] - g[t[:, j]], v[t[:, j]] - v[t[:, i]]) / 8.0
