@@ -27,7 +27,8 @@ def incidence_rig_time_s(path) -> float:
 
 
 def measure_and_reduce(sample: str, theta_in_deg: float, phi_in_deg: float, seed: int, strategy,
-                       rate_hz: int = 2000, sim_options: dict | None = None, keep: str | None = None) -> dict:
+                       rate_hz: int = 2000, sim_options: dict | None = None, keep: str | None = None,
+                       reduce: bool = True) -> dict:
     """tau_dh and its budget for one incidence, the truth, and the wall and rig time it took
     (rig_s the whole run, incidence_rig_s the incidence's own sweeps and moves).  keep: a
     path to keep the raw file at (with its measuring facts beside it, <keep>.json), so that
@@ -46,7 +47,7 @@ def measure_and_reduce(sample: str, theta_in_deg: float, phi_in_deg: float, seed
                     "rig_s": rig_s, "measure_wall_s": time.perf_counter() - t0}
         if keep:
             pathlib.Path(str(keep) + ".json").write_text(json.dumps(measured))
-        return reduce_and_score(path, measured)
+        return reduce_and_score(path, measured) if reduce else measured
 
 
 def reduce_and_score(path, measured: dict) -> dict:

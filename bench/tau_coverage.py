@@ -20,6 +20,9 @@ coverage each term alone would give.  Runs go to two worker processes.
 
     python bench/tau_coverage.py [--seeds 100] [--samples lambert,clear] [--quick]
         -> bench/results/coverage.json, coverage.png
+    python bench/tau_coverage.py --keep-raw DIR --measure-only   then   --from-raw DIR
+        measure once and keep the raw files (an interrupted run resumes where it
+        stopped), then reduce them, again after every change of the reduction alone
     python bench/tau_coverage.py --first-seed 30 --seeds 70 --merge
         seeds 30..99 added to the runs already in coverage.json (same plan and commit
         required: a result is one state of the code), then summarised together
@@ -70,7 +73,11 @@ TERMS = ("sigma_statistical", "sigma_reference", "sigma_discretisation", "sigma_
 
 
 MEASURING_CODE = ("host", "sim", "firmware", "protocol")
-# what makes a raw file (the reduction, host/gonio/reduce and sphere, may differ from it)
+# what makes a raw file (the reduction, host/gonio/reduce and sphere, may differ from it).
+# The strategies also look at the data while they measure (reduce.pipeline.quick_look,
+# the live calibration, reduce.reference's beam centre and extent): a change there that
+# alters what they see needs a new --keep-raw run too; this list cannot tell, so say so
+# in the commit that changes them.
 ACQUIRING_CODE = ("host/gonio/measure.py", "host/gonio/scan", "host/gonio/execute", "host/gonio/driver",
                   "host/gonio/storage/raw.py", "sim", "firmware", "protocol")
 
@@ -98,18 +105,23 @@ def raw_path(raw_dir, sample: str, seed: int):
 
 
 def one_run(job) -> dict:
-    sample, seed, plan, raw_dir, from_raw = job
+    sample, seed, plan, raw_dir, from_raw, measure_only = job
     from simrun import measure_and_reduce, reduce_and_score
     from uniform_peak import UniformWithPeakRaster
 
     from gonio.scan.refine import Refine
     strategy = Refine() if plan == "refine" else UniformWithPeakRaster()
     try:
+        path = raw_path(raw_dir, sample, seed)
         if from_raw:
-            path = raw_path(raw_dir, sample, seed)
             return reduce_and_score(path, json.loads(pathlib.Path(path + ".json").read_text()))
-        return measure_and_reduce(sample, 0.0, PHI_IN.get(sample, 0.0), seed, strategy,
-                                  keep=raw_path(raw_dir, sample, seed))
+        if path is not None:
+            side = pathlib.Path(path + ".json")
+            if side.exists():           # kept by an earlier, interrupted --keep-raw run
+                return json.loads(side.read_text()) | {"measured_only": True}
+            pathlib.Path(path).unlink(missing_ok=True)      # a run cut off while it measured
+        return measure_and_reduce(sample, 0.0, PHI_IN.get(sample, 0.0), seed, strategy, keep=path,
+                                  reduce=not measure_only)
     except Exception as e:  # a failed run is a result too: it is counted and shown
         return {"sample": sample, "seed": seed, "failed": f"{type(e).__name__}: {e}"}
 
@@ -217,6 +229,8 @@ def main(argv=None) -> int:
                     help="add these runs to those in bench/results/coverage.json (same plan and code)")
     ap.add_argument("--keep-raw", metavar="DIR",
                     help="keep every run's raw file in DIR (with MANIFEST.json: the commit that measured them)")
+    ap.add_argument("--measure-only", action="store_true",
+                    help="with --keep-raw: only measure (reduce later with --from-raw); no result is written")
     ap.add_argument("--from-raw", metavar="DIR",
                     help="no measuring: reduce again the raw files a --keep-raw run left in DIR, with the "
                          "reduction of this commit (refused if what measures -- host/gonio/{measure,scan,"
@@ -226,10 +240,19 @@ def main(argv=None) -> int:
         raise SystemExit("--keep-raw and --from-raw: one run either measures or reduces again, not both")
     raw_dir = args.keep_raw or args.from_raw
     args.raw_commit = None
+    if args.measure_only and not args.keep_raw:
+        raise SystemExit("--measure-only needs --keep-raw DIR: the raw files are the result")
     if args.keep_raw:
         pathlib.Path(args.keep_raw).mkdir(parents=True, exist_ok=True)
-        (pathlib.Path(args.keep_raw) / "MANIFEST.json").write_text(json.dumps(
-            {"commit": commit_now(), "plan": args.plan}))
+        manifest = pathlib.Path(args.keep_raw) / "MANIFEST.json"
+        if manifest.exists():      # resuming: only if what acquires is the same as then
+            old = json.loads(manifest.read_text())
+            if old["plan"] != args.plan or not same_measurement_code(old["commit"], ACQUIRING_CODE):
+                raise SystemExit(f"--keep-raw {args.keep_raw}: its runs were measured with plan {old['plan']!r} "
+                                 f"at {old['commit']}, and what acquires changed since (or the plan differs): "
+                                 f"give another directory")
+        else:
+            manifest.write_text(json.dumps({"commit": commit_now(), "plan": args.plan}))
     if args.from_raw:
         manifest = json.loads((pathlib.Path(args.from_raw) / "MANIFEST.json").read_text())
         if manifest["plan"] != args.plan or not same_measurement_code(manifest["commit"], ACQUIRING_CODE):
@@ -253,12 +276,17 @@ def main(argv=None) -> int:
     have = {(s, r["seed"]) for s, v in by_sample.items() for r in v}
     # seed by seed across the samples, so that a result written part-way (every CHECKPOINT
     # runs, to the same file) has every sample at nearly the same number of seeds
-    jobs = [(s, k, args.plan, raw_dir, bool(args.from_raw)) for k in range(args.first_seed, args.first_seed + seeds) for s in samples
+    jobs = [(s, k, args.plan, raw_dir, bool(args.from_raw), bool(args.measure_only)) for k in range(args.first_seed, args.first_seed + seeds) for s in samples
             if (s, k) not in have]
     t0 = time.perf_counter()
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(args.workers) as pool:
         for i, r in enumerate(pool.imap_unordered(one_run, jobs)):
+            if args.measure_only:
+                print(f"[{i + 1}/{len(jobs)}] {r['sample']:>9} seed {r['seed']:3d}: "
+                      + (f"FAILED {r['failed']}" if "failed" in r else f"raw file kept, {r['rig_s']:.0f} s of rig time"),
+                      flush=True)
+                continue
             by_sample[r["sample"]].append(r)
             if (i + 1) % CHECKPOINT == 0 and i + 1 < len(jobs):
                 write(args, by_sample, wall_before + time.perf_counter() - t0, partial=True)
@@ -270,6 +298,9 @@ def main(argv=None) -> int:
                       f"{r['sigma']:.2e} (z {r['error'] / r['sigma']:+6.2f}; stat {b['sigma_statistical']:.0e} ref "
                       f"{b['sigma_reference']:.0e} disc {b['sigma_discretisation']:.0e} miss {b['sigma_missing']:.0e})",
                       flush=True)
+    if args.measure_only:
+        print(f"raw files in {args.keep_raw}; reduce them with --from-raw {args.keep_raw}")
+        return 0
     out, png = write(args, by_sample, wall_before + time.perf_counter() - t0, partial=False)
     print(f"wrote {out.relative_to(REPO)} and {png.relative_to(REPO)}")
     return 0

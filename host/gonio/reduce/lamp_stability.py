@@ -24,7 +24,7 @@ agree (no jump: nothing to add), and s^2 lambda (t - t_open) without a closing r
 
 `gonio lamp-stability RAW...` estimates the constants from a rig's raw files and writes
 them to a JSON file that `gonio reduce --lamp-stability FILE` uses.  DEFAULT is the
-simulated rig's, from the 600 runs of bench/tau_coverage.py (docs/measuring.md).
+simulated rig's, from 269 runs of bench/tau_coverage.py (docs/measuring.md).
 """
 from __future__ import annotations
 
@@ -137,63 +137,12 @@ def estimate(spans_s, changes, sigma_changes=None, source: str = "") -> LampStab
     return LampStability(lam, math.sqrt(s2), len(S), n_jump, source)
 
 
-# The simulated rig (default lamp: arc_jump_interval_s 300, arc_jump_pct 1, 10 mm beam):
-# `gonio lamp-stability` over the 600 raw files of `bench/tau_coverage.py --keep-raw`
-# (seeds 0-99 x six samples, commit 74934ca).
-DEFAULT = LampStability(jump_rate_per_s=2.55e-3, change_rms_rel=5.3e-4, runs=0, runs_with_jump=0,
-                        source="provisional, from bench/results/coverage.json of a371e1a")
-
-
-@dataclasses.dataclass(frozen=True)
-class RasterPair:
-    """What one raw file says about the lamp: its two rasters' span and change."""
-    path: str
-    span_s: float
-    change: float
-    sigma_change: float
-
-
-def raster_pair(path) -> RasterPair | None:
-    """The opening and closing rasters of a raw file (None when it has no closing one)."""
-    from ..storage.raw import RawRun
-    from .pipeline import calibrate
-    with RawRun(path) as run:
-        cal = calibrate(run)
-    if not cal.has_closing_reference:
-        return None
-    t0, t1 = cal.reference_times_s
-    return RasterPair(str(path), t1 - t0, cal.lamp_change, cal.lamp_change_sigma)
-
-
-def from_raw_files(paths, jobs: int = 1, progress=None) -> tuple[LampStability, list[RasterPair], dict]:
-    """Estimates the rig's LampStability from its raw files.  Returns it, the pairs it
-    used and {path: why it was left out} for files without a closing raster or that
-    could not be calibrated (one bad file does not lose the others)."""
-    from concurrent.futures import ProcessPoolExecutor
-    paths = [str(p) for p in paths]
-    pairs, skipped = [], {}
-
-    def take(p, result):
-        if isinstance(result, Exception):
-            skipped[p] = f"{type(result).__name__}: {result}"
-        elif result is None:
-            skipped[p] = "no closing raster"
-        else:
-            pairs.append(result)
-        if progress:
-            progress(p)
-
-    if jobs > 1:
-        with ProcessPoolExecutor(jobs) as pool:
-            futures = {p: pool.submit(raster_pair, p) for p in paths}
-            for p, f in futures.items():
-                take(p, f.exception() or f.result())
-    else:
-        for p in paths:
-            try:
-                take(p, raster_pair(p))
-            except (OSError, ValueError, KeyError) as e:
-                take(p, e)
-    st = estimate([q.span_s for q in pairs], [q.change for q in pairs], [q.sigma_change for q in pairs],
-                  source=f"{len(pairs)} raw files")
-    return st, pairs, skipped
+# The simulated rig (default lamp: arc_jump_interval_s 300, arc_jump_pct 1, 10-mm beam):
+# `gonio lamp-stability` over 269 raw files of `bench/tau_coverage.py --keep-raw`
+# (seeds 0-44 x six samples, measured at commit 8d6935f).  The simulator's own lamp has
+# one jump per 300 s (estimated: 292 s) and moves the beam's footprint by 0.34 mm rms per
+# jump across a splitter whose ratio changes by 2 % per cm (6.7e-4 of the share;
+# estimated: 5.7e-4 of the normalisation, which the reference cell's field stop and the
+# beam's width change also enter).
+DEFAULT = LampStability(jump_rate_per_s=0.0034275550657064347, change_rms_rel=0.0005733457565676429,
+                        runs=269, runs_with_jump=153, source="simulated rig, bench/tau_coverage.py seeds 0-44")
