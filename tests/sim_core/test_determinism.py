@@ -14,12 +14,16 @@ from ..support import (NODE, StatuswordWatcher, SweepWatcher, enable, enable_sta
 def measure(load: bool) -> str:
     stop = threading.Event()
     burners = []
-    if load:  # keep the other core (and the GIL) busy while the simulation runs
+    # keep the other core (and the GIL) busy while the simulation runs.  One burner: with
+    # two, on this 2-core machine (2026-12-17, AMD EPYC), the simulation slowed beyond the
+    # 60-s homing wait -- the SIL's ctypes calls release the GIL and wait a switch interval
+    # behind each CPU-bound thread to get it back (a GIL convoy); one burner takes ~85 s.
+    if load:
         def burn():
             x = 0
             while not stop.is_set():
                 x = (x * 1103515245 + 12345) % 2**31
-        burners = [threading.Thread(target=burn, daemon=True) for _ in range(2)]
+        burners = [threading.Thread(target=burn, daemon=True) for _ in range(1)]
         for b in burners:
             b.start()
     net, node, frames = make_rig()
