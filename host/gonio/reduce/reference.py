@@ -64,10 +64,7 @@ def _sweep_integral(s) -> tuple[float, float, float]:
     sd = s.sigma_dark_a[s.usable]
     order = np.argsort(el)
     el, i, sd = el[order], i[order], sd[order]
-    w = np.zeros_like(el)
-    d = np.diff(el)
-    w[:-1] += d / 2
-    w[1:] += d / 2
+    w = _trapezoid_weights(el)
     f = i * np.cos(el)
     return float(np.sum(w * f)), float(np.sum((w * sd * np.cos(el)) ** 2)), float(np.median(s.angles_deg[3]))
 
