@@ -21,6 +21,7 @@ from gonio.geometry import theta_phi_deg
 from gonio.reduce.pipeline import _samples, brtf_points, calibrate
 from gonio.storage.raw import RawRun
 from gonio_sim import truth
+from gonio_sim.samples import make_plant
 
 from .rigrun import SweepsThroughBeam, measure_run
 
@@ -40,6 +41,15 @@ def test_no_step_at_any_gain_switch_across_seven_decades(tmp_path):
     with RawRun(raw) as run:
         cal = calibrate(run)
         sweeps = _samples(run, run.incidences()[0], cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)
+    # the gain ratios against the simulator's true stage gains (its seed's draw): within
+    # 3 of their stated sigmas, every stage the run's switches linked to stage 0
+    stages = make_plant("clear", seed=3).detector.stages
+    true = np.array([st.gain_v_per_a for st in stages]) / np.array([1e3 * 10.0 ** k for k in range(8)])
+    error = np.log(cal.gains.correction / (true / true[0]))
+    assert cal.gains.calibrated.all(), f"stages not linked to stage 0: {np.flatnonzero(~cal.gains.calibrated)}"
+    pulls = error[1:] / cal.gains.sigma_rel[1:]
+    assert np.all(np.abs(pulls) < 3.0), (f"gain corrections off their truth by {np.round(error[1:] * 1e6)} ppm, "
+                                         f"sigmas {np.round(cal.gains.sigma_rel[1:] * 1e6)} ppm")
     spans, jumps = [], []
     for s in sweeps:
         x, brtf, _, _, _, _ = brtf_points([s], cal, 0.0)

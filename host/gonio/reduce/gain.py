@@ -15,16 +15,29 @@ sweep, of I or of log I, with a relative step on the higher stage's side,
     I_i = p(x_i) (1 + delta [stage_i = hi]),
 
 (linear least squares, refined once for the step's own effect).  The step's sigma is
-the residual scatter's plus the change of the step from a quadratic p, plus what the
-time constants' tolerance does on the slope, so a switch on a steep flank, where the
-polynomial does not hold, weighs little; the second-order effect of the lag on a
-slope is taken off.  (A quadratic p takes part of the flank's cubic term for a step:
-+5..+30 ppm per pair on the reference beam's flanks, with the same sign at every
-switch, so it does not average down.)  The steps of one pair of stages are combined by their weighted
-mean with outliers clipped, the spread beyond their sigmas inflating the result; the
+the residual scatter's plus the change of the step from a quadratic p, so a switch on a
+steep flank, where the polynomial does not hold, weighs little; the second-order effect
+of the lag on a slope is taken off.  (A quadratic p takes part of the flank's cubic term
+for a step: +5..+30 ppm per pair on the reference beam's flanks, with the same sign at
+every switch, so it does not average down.)
+
+The lag compensation shifts each sample back by its stage's nominal time constant; the
+true ones differ by a tolerance, so on a signal changing at the rate r = dlnI/dt the
+measured step is off by r e, with e = tau_hi dtau_hi - tau_lo dtau_lo the same for every
+switch of the pair.  The steps of one pair are therefore fitted jointly,
+
+    d_i = delta + r_i e,   e ~ N(0, (TAU_REL_SIGMA hypot(tau_lo, tau_hi))^2) a priori,
+
+by weighted least squares with the prior as one more observation and outliers clipped,
+the spread beyond the sigmas inflating the result: switches on rising and on falling
+signals measure e and take it off, and where all rates have one sign the prior's
+r e stays in delta's sigma.  (Charging r e to each switch as independent noise, as
+before 2026-12-17, made every stage's sigma ~1.8 times its error against the
+simulator's true gains, and weighted the switches by a noise they do not have.)  The
 log-ratios of all pairs are then solved for log(g_k / g_0) by weighted least squares
-over the graph of observed pairs.  A stage without an observed path to stage 0 keeps
-its nominal gain and is reported as uncalibrated.
+over the graph of observed pairs, with their covariance: the stages are linked
+through a chain of the same pairs, so their errors are correlated.  A stage without
+an observed path to stage 0 keeps its nominal gain and is reported as uncalibrated.
 """
 from __future__ import annotations
 
@@ -39,6 +52,9 @@ MAX_GAP_PERIODS = 400  # a switch whose settled samples lie farther apart is not
 CLIP_SIGMA = 4.0
 UNCALIBRATED_REL_SIGMA = 5e-3   # a stage no switch links to stage 0: nominal gain, 0.5 % assumed
 TAU_REL_TOLERANCE = 0.05  # time constants known to this (datasheet-class) tolerance
+# a tolerance is a bound; as a standard uncertainty, a rectangular distribution over it
+# (GUM 4.3.7): a / sqrt 3
+TAU_REL_SIGMA = TAU_REL_TOLERANCE / np.sqrt(3.0)
 MAX_CHANGE = 3.0      # largest ratio of the currents within one switch's window
 
 
@@ -49,16 +65,28 @@ class GainCalibration:
     correction: np.ndarray       # (8,) true gain / nominal gain, relative to stage 0's ratio (stage 0: 1)
     sigma_rel: np.ndarray        # (8,) one-sigma relative uncertainty of the correction (0 for stage 0)
     calibrated: np.ndarray       # (8,) bool: linked to stage 0 by observed switches
-    pairs: dict                  # "a-b" -> {"log_ratio", "sigma", "switches", "used"}
+    pairs: dict                  # "a-b" -> {"log_ratio", "sigma", "switches", "used", "lag_error_s"}
+    cov_log: np.ndarray | None = None   # (8, 8) covariance of log(correction); None: diag(sigma_rel^2)
 
     @classmethod
     def nominal(cls) -> "GainCalibration":
         return cls(np.ones(N_STAGES), np.where(np.arange(N_STAGES) == 0, 0.0, UNCALIBRATED_REL_SIGMA),
                    np.arange(N_STAGES) == 0, {})
 
+    def covariance(self) -> np.ndarray:
+        return np.diag(self.sigma_rel ** 2) if self.cov_log is None else self.cov_log
+
+    def rel_uncertainty_of_mix(self, shares) -> float:
+        """Relative uncertainty of a sum of currents measured at the stages in these
+        shares (summing to 1): sqrt(w^T C w), the stages' errors correlated as the chain
+        of pairs that calibrated them makes them."""
+        w = np.asarray(shares, dtype=float)
+        return float(np.sqrt(max(float(w @ self.covariance() @ w), 0.0)))
+
     def to_dict(self) -> dict:
         return {"correction": self.correction.tolist(), "sigma_rel": self.sigma_rel.tolist(),
-                "calibrated": self.calibrated.tolist(), "pairs": self.pairs}
+                "calibrated": self.calibrated.tolist(), "pairs": self.pairs,
+                "cov_log": self.covariance().tolist()}
 
 
 def _side(idx_usable, pos, stage, want, forward):
@@ -71,10 +99,10 @@ def _side(idx_usable, pos, stage, want, forward):
     return out
 
 
-def switch_steps(samples, tau_s) -> list[tuple[int, int, float, float]]:
-    """(lo stage, hi stage, log(measured hi / measured lo), sigma) of every usable switch
-    in the SweepSamples given (currents in nominal amperes); tau_s: (8,) nominal time
-    constants of the stages (s)."""
+def switch_steps(samples, tau_s) -> list[tuple[int, int, float, float, float]]:
+    """(lo stage, hi stage, log(measured hi / measured lo), its sigma, the signal's rate
+    d ln I / dt there in 1/s) of every usable switch in the SweepSamples given (currents
+    in nominal amperes); tau_s: (8,) nominal time constants of the stages (s)."""
     out = []
     for s in samples:
         m = np.flatnonzero(s.usable)
@@ -85,6 +113,7 @@ def switch_steps(samples, tau_s) -> list[tuple[int, int, float, float]]:
         cur = s.current_a[m]
         t = s.t_s[m]
         period = np.median(np.diff(s.t_s)) if len(s.t_s) > 1 else 0.0
+        direction = 1.0 if x[-1] >= x[0] else -1.0     # the velocity attribute is a speed
         for k in np.flatnonzero(st[1:] != st[:-1]):
             a, b = int(st[k]), int(st[k + 1])
             # every raw sample between the two settled ones must be at stage a or b
@@ -111,13 +140,9 @@ def switch_steps(samples, tau_s) -> list[tuple[int, int, float, float]]:
             # stage passes an exponential e^(s t) with the gain 1 / (1 + s tau), not e^(-s tau),
             # so on a slope s = dlnI/dt the compensated value is high by (s tau)^2 / 2
             # (30 ppm at stage 4 on the reference beam's flank): taken off the step.
-            rate = step[2] * s.velocity_deg_s
+            rate = step[2] * s.velocity_deg_s * direction     # d ln I / dt at the switch (1/s)
             bias = 0.5 * rate * rate * (tau_s[hi_stage] ** 2 - tau_s[lo_stage] ** 2)
-            # the nominal time constants may be off by TAU_REL_TOLERANCE each: the two sides
-            # are then shifted by v dtau, seen as slope * v * dtau
-            dtau = TAU_REL_TOLERANCE * np.hypot(tau_s[a], tau_s[b])
-            sig_lag = abs(rate * dtau)
-            out.append((lo_stage, hi_stage, step[0] - bias, float(np.hypot(step[1], sig_lag))))
+            out.append((lo_stage, hi_stage, step[0] - bias, step[1], float(rate)))
     return out
 
 
@@ -126,7 +151,7 @@ def _fit_step(x, y, hi) -> tuple[float, float, float] | None:
     [hi]), p a cubic in x either of I (signals going smoothly to zero, e.g. toward
     grazing) or of log I (exponential flanks); the form whose relative residuals are
     smaller is taken.  The sigma adds to the statistical one the change of the step
-    from a quadratic p: where the signal is not smooth on the scale of the window, the
+    from a quadratic p beyond what the noise alone makes of it: where the signal is not smooth on the scale of the window, the
     step depends on the model and the switch weighs little."""
     span = x.max() - x.min()
     if span <= 0 or np.any(y <= 0):
@@ -140,7 +165,10 @@ def _fit_step(x, y, hi) -> tuple[float, float, float] | None:
         c = form(u, y, hi, 3)
         if q is None or c is None:
             continue
-        sig = float(np.hypot(c[2], q[1] - c[1]))
+        # the two fits share the data: their difference has the noise variance c^2 - q^2
+        # (nested least squares), so only what exceeds it is the model's
+        model_sq = max((q[1] - c[1]) ** 2 - max(c[2] ** 2 - q[2] ** 2, 0.0), 0.0)
+        sig = float(np.sqrt(c[2] ** 2 + model_sq))
         if best is None or c[0] < best[0]:
             best = (c[0], c[1], sig)
     if best is None:
@@ -207,43 +235,63 @@ def _fit_log(u, y, hi, degree):
     return (rel, float(coef[-1]), sig) if np.isfinite(sig) and sig > 0 and abs(coef[-1]) < 0.5 else None
 
 
-def _combine(values: np.ndarray, sigmas: np.ndarray) -> tuple[float, float, int]:
-    """Weighted mean with clipping; sigma inflated by the excess scatter."""
-    use = np.ones(len(values), bool)
+def combine_pair(steps: np.ndarray, sigmas: np.ndarray, rates: np.ndarray,
+                 sigma_e: float) -> tuple[float, float, int, float]:
+    """The log-ratio of one pair of stages from its switches' steps d_i (sigmas s_i, at
+    signal rates r_i in 1/s): the weighted least-squares fit of d_i = delta + r_i e with
+    the prior e ~ N(0, sigma_e^2) (e: the pair's lag error in s), outliers clipped at
+    CLIP_SIGMA against a switch's own sigma or the robust spread of all of them, the
+    sigma inflated by the scatter beyond the sigmas.  Returns (delta, sigma, switches
+    used, e)."""
+    d, s, r = (np.asarray(v, dtype=float) for v in (steps, sigmas, rates))
+    use = np.ones(len(d), bool)
+
+    def fit(use):
+        w = 1.0 / s[use] ** 2
+        # normal equations of [delta, e] with the prior on e as one more observation
+        A = np.array([[w.sum(), (w * r[use]).sum()],
+                      [(w * r[use]).sum(), (w * r[use] ** 2).sum() + (1.0 / sigma_e ** 2 if sigma_e > 0 else 0.0)]])
+        b = np.array([(w * d[use]).sum(), (w * r[use] * d[use]).sum()])
+        if sigma_e <= 0:          # no lag freedom: a weighted mean
+            A, b = A[:1, :1], b[:1]
+        cov = np.linalg.pinv(A)
+        x = cov @ b
+        delta, e = float(x[0]), float(x[1]) if len(x) > 1 else 0.0
+        return delta, e, cov
+
     for _ in range(5):
-        w = 1.0 / sigmas[use] ** 2
-        mean = float(np.sum(w * values[use]) / w.sum())
-        med = float(np.median(values[use]))
-        mad = 1.4826 * float(np.median(np.abs(values[use] - med)))
-        # clip against the event's own sigma and the robust spread of all events
-        lim = CLIP_SIGMA * np.maximum(sigmas, mad)
-        new = np.abs(values - mean) <= lim
+        delta, e, cov = fit(use)
+        res = d - delta - r * e
+        mad = 1.4826 * float(np.median(np.abs(res[use] - np.median(res[use]))))
+        new = np.abs(res) <= CLIP_SIGMA * np.maximum(s, mad)
         if new.sum() < 1 or np.array_equal(new, use):
             break
         use = new
-    w = 1.0 / sigmas[use] ** 2
-    mean = float(np.sum(w * values[use]) / w.sum())
+    delta, e, cov = fit(use)
     n = int(use.sum())
-    sig = float(1.0 / np.sqrt(w.sum()))
+    sig = float(np.sqrt(max(cov[0, 0], 0.0)))
     if n > 1:
-        chi2 = float(np.sum(w * (values[use] - mean) ** 2)) / (n - 1)
+        # n observations and the prior, two parameters: n - 1 degrees of freedom
+        res = (d[use] - delta - r[use] * e) / s[use]
+        chi2 = (float(res @ res) + (e / sigma_e) ** 2 if sigma_e > 0 else float(res @ res)) / (n - 1)
         sig *= np.sqrt(max(chi2, 1.0))
-    return mean, sig, n
+    return delta, sig, n, e
 
 
 def calibrate_gains(samples, tau_s) -> GainCalibration:
     """Stage gains relative to stage 0 from the switches in the SweepSamples given
     (computed with the nominal gains); tau_s: (8,) nominal stage time constants (s)."""
+    tau_s = np.asarray(tau_s, dtype=float)
     steps = switch_steps(samples, tau_s)
     by_pair: dict[tuple[int, int], list] = {}
-    for a, b, d, s in steps:
-        by_pair.setdefault((a, b), []).append((d, s))
+    for a, b, d, s, r in steps:
+        by_pair.setdefault((a, b), []).append((d, s, r))
     pairs, rows = {}, []
     for (a, b), v in sorted(by_pair.items()):
-        vals = np.array([p[0] for p in v])
-        sig = np.array([p[1] for p in v])
-        mean, s, n = _combine(vals, sig)
-        pairs[f"{a}-{b}"] = {"log_ratio": mean, "sigma": s, "switches": len(v), "used": n}
+        vals, sig, rates = (np.array([p[k] for p in v]) for k in range(3))
+        sigma_e = TAU_REL_SIGMA * float(np.hypot(tau_s[a], tau_s[b]))
+        mean, s, n, e = combine_pair(vals, sig, rates, sigma_e)
+        pairs[f"{a}-{b}"] = {"log_ratio": mean, "sigma": s, "switches": len(v), "used": n, "lag_error_s": e}
         rows.append((a, b, mean, s))
     # connected to stage 0
     linked = {0}
@@ -256,10 +304,10 @@ def calibrate_gains(samples, tau_s) -> GainCalibration:
                 grew = True
     unknowns = sorted(linked - {0})
     x = np.zeros(N_STAGES)
-    sig = np.zeros(N_STAGES)
+    cov_full = np.zeros((N_STAGES, N_STAGES))
     if unknowns:
         col = {k: j for j, k in enumerate(unknowns)}
-        A, rhs, w = [], [], []
+        A, rhs = [], []
         for a, b, d, s in rows:
             if a not in linked or b not in linked:
                 continue
@@ -273,9 +321,12 @@ def calibrate_gains(samples, tau_s) -> GainCalibration:
         A, rhs = np.array(A), np.array(rhs)
         sol, *_ = np.linalg.lstsq(A, rhs, rcond=None)
         cov = np.linalg.pinv(A.T @ A)
-        for k, j in col.items():
-            x[k] = sol[j]
-            sig[k] = float(np.sqrt(max(cov[j, j], 0.0)))
+        idx = np.array([k for k in col])
+        x[idx] = sol[[col[k] for k in idx]]
+        cov_full[np.ix_(idx, idx)] = cov[np.ix_([col[k] for k in idx], [col[k] for k in idx])]
     calibrated = np.array([k in linked for k in range(N_STAGES)])
-    sig[~calibrated] = UNCALIBRATED_REL_SIGMA
-    return GainCalibration(np.exp(x), sig, calibrated, pairs)
+    for k in np.flatnonzero(~calibrated):
+        cov_full[k, :] = cov_full[:, k] = 0.0
+        cov_full[k, k] = UNCALIBRATED_REL_SIGMA ** 2
+    sig = np.sqrt(np.clip(np.diag(cov_full), 0.0, None))
+    return GainCalibration(np.exp(x), sig, calibrated, pairs, cov_full)

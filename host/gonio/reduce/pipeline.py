@@ -63,15 +63,15 @@ class Calibration:
 
     def gain_rel_uncertainty(self, samples: list[SweepSamples]) -> float:
         """Relative uncertainty of a result made of these samples from the calibrated gain
-        ratios: each stage's sigma weighted by its share of the summed current (the stages
-        are calibrated through a chain of the same switches, so the shares add linearly)."""
+        ratios: the stages weighted by their shares of the summed current, with the
+        covariance of their calibration (gain.py: a chain of the same pairs links them)."""
         cur = np.zeros(8)
         for s in samples:
             m = s.usable & (s.current_a > 0)
             cur += np.bincount(s.stage[m], weights=s.current_a[m], minlength=8)[:8]
         if cur.sum() <= 0:
             return 0.0
-        return float(np.sum(cur / cur.sum() * self.gains.sigma_rel))
+        return self.gains.rel_uncertainty_of_mix(cur / cur.sum())
 
     def summary(self) -> dict:
         return {"reference": self.reference.to_dict(), "gain_ratios": self.gains.to_dict(),
