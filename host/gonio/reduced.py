@@ -19,10 +19,10 @@ class TauBudget:
     """Direct-hemispherical transmittance (or reflectance) of one incidence with its
     error budget.  All sigmas are one standard deviation, absolute."""
 
-    value: float                 # best estimate (trapezoid rule unless stated otherwise)
+    value: float                 # best estimate (trapezoid + its P2 correction + missing band, sphere.integrate)
     sigma_statistical: float     # from the per-point sigmas (eq. 3.7), uncorrelated part
     sigma_reference: float       # from the reference-beam integral Sigma and R0 (fully correlated)
-    sigma_discretisation: float  # |quadratic - trapezoid| (gonio.sphere.quadratic)
+    sigma_discretisation: float  # |quadratic - trapezoid|, the correction's size (gonio.sphere.quadratic)
     sigma_missing: float = 0.0   # estimated contribution of directions not measured
     value_voronoi: float = float("nan")
     value_trapezoid: float = float("nan")

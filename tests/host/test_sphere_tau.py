@@ -192,7 +192,9 @@ def test_budget_carries_the_correlated_reference_terms_separately():
     assert abs(b.sigma_reference - b.value * 0.005) < 1e-15
     assert b.sigma == pytest.approx(np.sqrt(b.sigma_statistical ** 2 + b.sigma_reference ** 2
                                             + b.sigma_discretisation ** 2 + b.sigma_missing ** 2))
-    assert b.sigma_discretisation == abs(b.value_quadratic - b.value_trapezoid)
+    assert b.sigma_discretisation == pytest.approx(abs(b.value_quadratic - b.value_trapezoid), rel=1e-12)
+    # without a peak block the value is the P2 rule (the trapezoid corrected by Q - T)
+    assert b.value == pytest.approx(b.value_quadratic + b.missing_estimate, rel=1e-14)
 
 
 def test_rho_dh_integrates_the_reflection_hemisphere():

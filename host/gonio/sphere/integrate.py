@@ -8,18 +8,27 @@ Two rules over the measured region, the spherical convex hull of the data:
 * Trapezoid rule: the integral of the linear interpolant over the spherical
   Delaunay triangles, cosine weight integrated per triangle (trapezoid.py).
 
-value = trapezoid + the estimated contribution of the unmeasured part
-(missing_band.py).  The budget (gonio.reduced.TauBudget, one sigma, absolute):
+value = trapezoid + (quadratic - trapezoid) + the estimated contribution of the
+unmeasured part (missing_band.py): the trapezoid rule corrected by its own error as the
+quadratic (P2) rule through the same values estimates it (quadratic.py), outside an
+evenly rastered region (the peak block) whose trapezoid rule is left as it is.  On the
+simulated rig's aerogel (refine, 50 seeds) the corrected value's error is 4.7 times
+smaller than the trapezoid's (rms 9.3e-5 against 4.4e-4, which was -|Q - T| every
+time); the correction is kept as the discretisation sigma, a bound rather than a
+calibrated sigma (the P2 rule's own error is not estimated).  The budget
+(gonio.reduced.TauBudget, one sigma, absolute):
 
 * sigma_statistical: sqrt(sum (w_i sigma_i)^2) with w_i the weights of the linear
-  estimator that gives `value` (trapezoid plus band estimate): eq. 3.7 for that rule.
+  estimator that gives `value` (trapezoid, its P2 correction -- linear in the values,
+  quadratic.quadratic_correction_weights -- and band estimate): eq. 3.7 for that rule.
   The eq. 3.7 sum with Voronoi weights is reported alongside.
 * sigma_reference: |value| * sqrt(r_Sigma^2 + r_R0^2), the relative sigmas of the
   reference-beam integral Sigma and the lamp reference R0 given by the caller; they
   scale every point alike (fully correlated), so they do not average down.
 * sigma_discretisation: |quadratic - trapezoid|, the quadratic (P2) rule through the
   same vertex values with gradients estimated from the data (quadratic.py): the
-  curvature the trapezoid rule ignores.  (|Voronoi - trapezoid| is O(h) on sweep
+  curvature the trapezoid rule ignores, taken as the uncertainty of the correction made
+  with it (in the peak block's raster: the raster's own halves instead).  (|Voronoi - trapezoid| is O(h) on sweep
   patterns and misjudges the trapezoid's O(h^2) error by orders of magnitude either
   way; the Voronoi value is still reported.)
 * sigma_missing: model uncertainty of the unmeasured part.
@@ -39,7 +48,7 @@ from .directions import REFLECTION, SIDES, TRANSMISSION, DEFAULT_EQUATOR_TOL_RAD
 from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere
 from .merge import DEFAULT_MERGE_TOL_RAD
 from .missing_band import MissingBand, estimate_missing_band
-from .quadratic import quadratic_correction
+from .quadratic import quadratic_correction, quadratic_correction_weights
 from .trapezoid import trapezoid_cos_weights_sr
 from .voronoi import voronoi_solid_angles_sr
 
@@ -83,15 +92,15 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     value_trap = float(w_trap @ f)
     value_vor = float(w_vor @ f)
     value_quad = value_trap + quadratic_correction(tri, f)
+    w_corr = quadratic_correction_weights(tri, exclude=raster_region)
+    correction = float(w_corr @ f)
+    sigma_disc = abs(correction)
     if raster_region is not None:
-        sigma_disc = float(np.hypot(quadratic_correction(tri, f, exclude=raster_region),
-                                    as_nonnegative_scalar(sigma_raster_region, "sigma_raster_region")))
-    else:
-        sigma_disc = abs(value_quad - value_trap)
+        sigma_disc = float(np.hypot(sigma_disc, as_nonnegative_scalar(sigma_raster_region, "sigma_raster_region")))
     measured_sr = float(w_trap.sum())
     band = estimate_missing_band(tri, f, measured_sr)
-    value = value_trap + band.estimate
-    sigma_stat = float(np.sqrt(np.sum(((w_trap + band.weights_sr) * sig) ** 2)))
+    value = value_trap + correction + band.estimate
+    sigma_stat = float(np.sqrt(np.sum(((w_trap + w_corr + band.weights_sr) * sig) ** 2)))
     sigma_stat_vor = float(np.sqrt(np.sum((w_vor * sig) ** 2)))
     v = tri.vertices
     t = tri.triangles

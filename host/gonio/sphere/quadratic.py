@@ -53,6 +53,66 @@ def vertex_gradients(tri: HemisphereTriangulation, values: np.ndarray) -> np.nda
     return g - np.einsum("ij,ij->i", g, v)[:, None] * v
 
 
+def _kept_triangles(tri: HemisphereTriangulation, exclude) -> np.ndarray:
+    """Indices of the triangles not all of whose vertices are excluded."""
+    t = tri.triangles
+    if exclude is None:
+        return np.arange(len(t))
+    ex = np.asarray(exclude, dtype=bool)
+    if ex.shape != (len(tri.vertices),):
+        raise ValueError(f"exclude has shape {ex.shape}, expected ({len(tri.vertices)},): one flag per vertex")
+    return np.flatnonzero(~ex[t].all(axis=1))
+
+
+def quadratic_correction_weights(tri: HemisphereTriangulation, exclude=None) -> np.ndarray:
+    """(N,) weights c with c @ values == quadratic_correction(tri, values, exclude): Q - T
+    is linear in the vertex values (the gradients are), so its statistical sigma is
+    sqrt(sum (c_i sigma_i)^2) and, added to the trapezoid's weights, c gives the
+    estimator T + (Q - T).
+
+    The adjoint of quadratic_correction: with k_t = Omega_t cos(alpha_t) / 24 per kept
+    triangle, Q - T = sum_v g_v . h_v, h_v = sum over the kept edges (v, b) of
+    k_t (b - v) minus those (a, v) of k_t (v - a); g_v = P_v sum_t A_t grad_t / W_v (P_v the
+    tangent projection, A_t the planar areas, W_v their sum around v), so
+    Q - T = sum_t A_t grad_t . m_t with m_t = sum over t's vertices of P_v h_v / W_v, and
+    grad_t is linear in the differences f_1 - f_0, f_2 - f_0 of its vertex values."""
+    v, t = tri.vertices, tri.triangles
+    n_v = len(v)
+    c = np.zeros(n_v)
+    keep = _kept_triangles(tri, exclude)
+    if len(t) == 0 or len(keep) == 0:
+        return c
+    tk = t[keep]
+    a, b, cc = v[tk[:, 0]], v[tk[:, 1]], v[tk[:, 2]]
+    centroid = a + b + cc
+    cz = centroid[:, 2] / np.linalg.norm(centroid, axis=1)
+    k = np.abs(triangle_solid_angle_sr(a, b, cc)) * cz / 24.0
+    h = np.zeros((n_v, 3))
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        d = (v[tk[:, j]] - v[tk[:, i]]) * k[:, None]
+        for ax in range(3):
+            h[:, ax] += np.bincount(tk[:, i], weights=d[:, ax], minlength=n_v)
+            h[:, ax] -= np.bincount(tk[:, j], weights=d[:, ax], minlength=n_v)
+    # the gradients, as in vertex_gradients, from every triangle
+    e1, e2 = v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]
+    n = np.cross(e1, e2)
+    a2 = np.linalg.norm(n, axis=1)
+    ok = a2 > 0
+    nh = np.where(ok[:, None], n / np.where(ok, a2, 1.0)[:, None], 0.0)
+    area = 0.5 * a2
+    w = np.bincount(t.ravel(), weights=np.repeat(area, 3), minlength=n_v)
+    ph = h - np.einsum("ij,ij->i", h, v)[:, None] * v
+    ph /= np.where(w > 0, w, 1.0)[:, None]
+    m = ph[t[:, 0]] + ph[t[:, 1]] + ph[t[:, 2]]
+    scale = area / np.where(ok, a2, 1.0)
+    alpha = scale * np.einsum("ij,ij->i", np.cross(e2, nh), m)
+    beta = -scale * np.einsum("ij,ij->i", np.cross(e1, nh), m)
+    c += np.bincount(t[:, 1], weights=alpha, minlength=n_v)
+    c += np.bincount(t[:, 2], weights=beta, minlength=n_v)
+    c -= np.bincount(t[:, 0], weights=alpha + beta, minlength=n_v)
+    return c
+
+
 def quadratic_correction(tri: HemisphereTriangulation, values: np.ndarray, exclude=None) -> float:
     """Q - T: the quadratic rule minus the trapezoid rule for the cosine-weighted integral of `values`.
 
@@ -60,16 +120,10 @@ def quadratic_correction(tri: HemisphereTriangulation, values: np.ndarray, exclu
     out of the sum (a region whose discretisation error is estimated otherwise: the peak
     block's even raster, where the trapezoid rule across lines is far better than O(h^2)
     and the gradients of a 40:1 anisotropic sampling make Q - T meaningless)."""
-    v, t = tri.vertices, tri.triangles
+    v = tri.vertices
+    t = tri.triangles[_kept_triangles(tri, exclude)]
     if len(t) == 0:
         return 0.0
-    if exclude is not None:
-        ex = np.asarray(exclude, dtype=bool)
-        if ex.shape != (len(v),):
-            raise ValueError(f"exclude has shape {ex.shape}, expected ({len(v)},): one flag per vertex")
-        t = t[~ex[t].all(axis=1)]
-        if len(t) == 0:
-            return 0.0
     g = vertex_gradients(tri, values)   # from every triangle, excluded ones too
     corr = np.zeros(len(t))
     for i, j in ((0, 1), (1, 2), (2, 0)):
