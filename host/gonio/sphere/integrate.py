@@ -91,12 +91,14 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     w_vor = psi * z
     value_trap = float(w_trap @ f)
     value_vor = float(w_vor @ f)
-    value_quad = value_trap + quadratic_correction(tri, f)
     w_corr = quadratic_correction_weights(tri, exclude=raster_region)
     correction = float(w_corr @ f)
     sigma_disc = abs(correction)
     if raster_region is not None:
+        value_quad = value_trap + quadratic_correction(tri, f)    # the rule over the whole region, as reported
         sigma_disc = float(np.hypot(sigma_disc, as_nonnegative_scalar(sigma_raster_region, "sigma_raster_region")))
+    else:
+        value_quad = value_trap + correction
     measured_sr = float(w_trap.sum())
     band = estimate_missing_band(tri, f, measured_sr)
     value = value_trap + correction + band.estimate
