@@ -47,28 +47,29 @@ PLANS = ("refine", "uniform-peak")
 # What the runs outside the band were traced to (2026-12-14, plan refine, 100 seeds): a
 # statement of the diagnosis, with the runs that show it, reported beside the figures.
 DIAGNOSIS = (
-    "2026-12-17, 50 seeds (the raw files of seeds 0-62 were measured at 8d6935f; the session ran out before "
-    "100; `--keep-raw /work/raw/refine --measure-only` resumes and `--from-raw` reduces again).  Three fixes "
-    "since 2026-12-14 (100 seeds: lambert 98, aerogel 100, polymer 89, clear 61, honeycomb 40, lamella 69 %): "
-    "(1) the peak block rasters its box evenly at the reference raster's 0.1 deg and 0.0025 deg along, so the "
-    "two integrals tau divides are made alike (jump-free clear runs: +3.7e-5 with sigma 7e-6 -> error rms "
-    "1.1e-6; the gain switches' settling holes at 0.01 deg along were the floor), and its discretisation is "
-    "its own halves; (2) the reference raster is sized from the finder (a 25-mm beam +5.7e-4 -> +1e-7); (3) "
-    "the lamp term uses the rig's history (reduce/lamp_stability.py: one jump per 292 s, 5.7e-4 per jump, "
-    "from seeds 0-44): a run whose rasters disagree gets at least the change such runs see, one whose rasters "
-    "agree (|d| < 3e-6; the smallest jump seen is 1.6e-5) nothing.  Now: polymer 96 +- 3 % (in the band), "
-    "clear 98 +- 2 % (jump runs 97 %, jump-free 100 %), honeycomb 84 +- 5 % (40), lamella 58 +- 7 % (69), "
-    "lambert and aerogel 100 %.  What is left: (a) honeycomb and lamella: the beam's pointing after a jump "
-    "before the opening raster (0.01-0.03 deg; the calibration takes it for a detector offset) tilts the "
-    "incidence, and their tau_dh has a cusp at normal incidence (honeycomb -0.0084 per deg): the jump-free "
-    "runs of seeds 2, 4, 10, 49 come out -1.1e-4..-2.6e-4 (lamella 4: -5.3e-4) with sigmas of 2e-6..6e-5; "
-    "a term |d tau / d theta_in| x the rig's pointing jitter needs neighbouring incidences (one incidence "
-    "here); lamella's lower figure than before is its block's sigma no longer inflated by |Q - T| of the "
-    "block's 40:1 triangles, which covered the pointing by accident; (b) aerogel: pulls centre on -1.0, the "
-    "trapezoid's bias equals |quadratic - trapezoid| (the quadratic rule's own error is 4.7x smaller, rms "
-    "9.3e-5 against 4.4e-4): reporting the P2 value needs a third rule to bound it; (c) lambert: pull rms 0.60, "
-    "its sigma is the gain ratios' (stages 4-5 at 5e-5..3e-4), which jump-free runs show ~1.8x too large "
-    "(error rms 4.4e-5 against sigma 8.1e-5).")
+    "2026-12-17, 100 seeds (raw files measured at 8d6935f, reduced at a66069f).  Two changes to the reduction "
+    "since the 50-seed run at ad5aba8 (lambert 100, aerogel 100, polymer 96, clear 98, honeycomb 84, lamella "
+    "58 %): (1) the gain ratios fit each pair's lag error jointly with its step instead of charging it to "
+    "every switch as noise (reduce/gain.py): against the simulator's true gains, lambert seeds 0-19, tau's "
+    "gain error rms 3.6e-5 -> 2.4e-5 and its sigma 7.8e-5 -> 4.2e-5; lambert's median sigma is now 4.7e-5 "
+    "(was 8.4e-5), aerogel's reference term 1.1e-4 -> 3e-5; (2) tau's value is the trapezoid corrected by the "
+    "P2 rule's estimate of its error (sphere/integrate.py): aerogel error rms 4.4e-4 -> 9.4e-5, polymer "
+    "3.6e-4 -> 2.0e-4.  Now: lambert 99, aerogel 100, polymer 99, clear 98, honeycomb 80, lamella 69 %.  "
+    "What is left: (a) honeycomb and lamella: the beam's pointing (an arc jump moves it by 0.01-0.03 deg; the "
+    "calibration takes the opening raster's beam centre for a detector offset) tilts the incidence, and their "
+    "tau_dh changes fast with theta_in (honeycomb: a cusp at normal incidence, -0.0084 per deg): honeycomb's "
+    "20 runs outside are all low, 14 of them runs whose two rasters agree (seeds 2, 4, 10, 38, 44, 49, 53, "
+    "66, 74, 75, 86, 88, 92, 93: -5e-5..-2.3e-4 against sigmas ~1.4e-6) and 6 with a jump between them (21, "
+    "33, 67, 81, 82, 96: -4.4e-4..-1.0e-3 against ~2.1e-4); lamella's 31 are 18 agreeing runs (+-3e-5..5e-4 "
+    "against 1.6e-6..6e-5) and 13 jump runs (+-4e-4..9e-4 against ~2e-4).  The fix is the measurement's: "
+    "know the detector's zero from the rig (gonio.toml, or the median beam centre over the rig's history), "
+    "take the rest of the beam centre for pointing and turn the sample axes by it before the incidence; a "
+    "budget term |d tau / d theta_in| x pointing needs neighbouring incidences (one here).  (b) aerogel, "
+    "polymer, lambert over-cover: the discretisation sigma |Q - T| is the size of the correction made, a "
+    "bound (aerogel: error rms 9.4e-5 against a median sigma of 4.2e-4, pull rms 0.22), and lambert's gain "
+    "sigma is still ~1.2x its error (pull rms 0.86, pull mean -0.38: a -3e-5 bias of tau, +12 ppm mean gain "
+    "error over seeds 0-19, unexplained).  A calibrated sigma for the P2 value needs an estimate of its own "
+    "error (e.g. the P2 rule on every other line: h^3 scaling), not yet built.")
 TERMS = ("sigma_statistical", "sigma_reference", "sigma_discretisation", "sigma_missing")
 
 
@@ -235,7 +236,20 @@ def main(argv=None) -> int:
                     help="no measuring: reduce again the raw files a --keep-raw run left in DIR, with the "
                          "reduction of this commit (refused if what measures -- host/gonio/{measure,scan,"
                          "execute,driver}, sim/, firmware/, protocol/ -- changed since)")
+    ap.add_argument("--rediagnose", action="store_true",
+                    help="only replace the cause in bench/results/coverage.json by this script's DIAGNOSIS "
+                         "(written after looking at runs already made; runs, figures, date and commit are kept)")
     args = ap.parse_args(argv)
+    if args.rediagnose:
+        path = RESULTS / "coverage.json"
+        old = json.loads(path.read_text())
+        if old["plan"] != "refine" or old["quick"]:
+            raise SystemExit(f"--rediagnose: {path} is plan {old['plan']!r}, quick {old['quick']}; "
+                             f"DIAGNOSIS is about the full refine study")
+        old["cause"] = DIAGNOSIS
+        path.write_text(json.dumps(old, indent=2, allow_nan=False) + "\n")
+        print(f"rewrote the cause in {path}")
+        return 0
     if args.keep_raw and args.from_raw:
         raise SystemExit("--keep-raw and --from-raw: one run either measures or reduces again, not both")
     raw_dir = args.keep_raw or args.from_raw
