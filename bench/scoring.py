@@ -138,17 +138,13 @@ def tau_of_points(x_out, brtf, sigma, theta_in_deg: float, phi_in_deg: float) ->
 
 
 def tau_value_of_points(x_out, brtf, sigma) -> tuple[float, sphere.Hemisphere]:
-    """The reduction's tau_dh value (trapezoid plus the missing-band estimate) without the
-    Voronoi half of its budget, which costs most of its CPU time; same merge, same
-    triangulation, same numbers as TauBudget.value."""
+    """The reduction's tau_dh value (sphere.hemisphere_value: trapezoid, its P2 correction
+    and the missing-band estimate) without the Voronoi half of its budget, which costs
+    most of its CPU time; same merge, same triangulation, same number as TauBudget.value."""
     merged = sphere.merge_directions(np.asarray(x_out, float), np.asarray(brtf, float), np.asarray(sigma, float))
     theta, phi = theta_phi_deg(merged.vectors)
     hemi = sphere.prepare_hemisphere(theta, phi, merged.values, merged.sigmas, sphere.TRANSMISSION)
-    tri = hemi.require_triangulation()
-    w = sphere.trapezoid_cos_weights_sr(tri)
-    f = hemi.merged.values
-    band = sphere.estimate_missing_band(tri, f, float(w.sum()))
-    return float(w @ f) + band.estimate, hemi
+    return sphere.hemisphere_value(hemi), hemi
 
 
 def brtf_error(hemi: sphere.Hemisphere, ts: TestSet) -> tuple[float, float]:

@@ -62,3 +62,15 @@ def test_the_statistical_sigma_is_that_of_the_corrected_estimator():
         values.append(sphere.integrate_hemisphere(dataclasses.replace(hemi, merged=m)).budget.value)
     # 400 draws: the sample sigma to ~ +-3.5 %
     assert np.std(values, ddof=1) == pytest.approx(ref.budget.sigma_statistical, rel=0.12)
+
+
+def test_the_value_alone_is_the_budget_value():
+    # sphere.hemisphere_value is what the benchmarks' fast scoring path uses (bench/scoring.py)
+    t, p = pat.rig_sweeps(5.0, 5.0)
+    keep = t < 178.0                                   # a hole at the pole and a missing band
+    t, p = t[keep], p[keep]
+    f = pat.cos_lobe(t, 5)
+    hemi = _hemi(t, p, f, 0.01 * f)
+    b = sphere.integrate_hemisphere(hemi).budget
+    assert sphere.hemisphere_value(hemi) == b.value
+    assert b.value != b.value_trapezoid + b.missing_estimate

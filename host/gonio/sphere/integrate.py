@@ -69,6 +69,17 @@ class HemisphereIntegral:
     hemisphere: Hemisphere
 
 
+def hemisphere_value(hemi: Hemisphere) -> float:
+    """tau_dh's (or rho_dh's) value alone -- trapezoid, its P2 correction and the
+    missing-band estimate, no peak block -- without the Voronoi half of the budget, which
+    costs most of integrate_hemisphere's time: the same number as its budget.value."""
+    tri = hemi.require_triangulation()
+    f = hemi.merged.values
+    w_trap = trapezoid_cos_weights_sr(tri)
+    band = estimate_missing_band(tri, f, float(w_trap.sum()))
+    return float(w_trap @ f) + float(quadratic_correction_weights(tri) @ f) + band.estimate
+
+
 def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 0.0,
                          rel_sigma_lamp_reference: float = 0.0, raster_region=None,
                          sigma_raster_region: float = 0.0) -> HemisphereIntegral:
