@@ -28,6 +28,13 @@ Targets (issue 7):
 """
 from __future__ import annotations
 
+import os
+
+# one BLAS thread, as `make bench` exports: the studies time single-threaded work on a
+# 2-core machine, and a second BLAS thread fighting the first made a cosgauss fit's CPU
+# time 5x (reduction_scaling, 2026-12-17, run without make)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import math
 import sys
@@ -177,8 +184,19 @@ def targets(rows) -> dict:
             parts.append(f"{sample} {theta:g}: refine {t_r:.0f} s at {100 * e:.3f} %, uniform {t_u:.0f} s "
                          f"(ratio {t_r / t_u:.2f})")
             met &= t_r <= 1.1 * t_u
+    firsts = []
+    for sample, theta in (("aerogel", 0.0), ("aerogel", 30.0), ("aerogel", 60.0)):
+        ref = pick(sample, theta, "refine")
+        if ref and ref[0].get("trace"):
+            t0 = ref[0]["trace"][0]
+            firsts.append(f"{sample} {theta:g} {t0['rig_s']:.0f} s at {100 * abs(t0['tau_error_rel']):.3f} %")
     out["T2 refine at most 10 % slower than uniform at equal error on lambert and aerogel"] = {
-        "met": bool(met and parts), "measured": "; ".join(parts), "cause": "" if met else "see measured"}
+        "met": bool(met and parts), "measured": "; ".join(parts), "cause": "" if met else (
+            "refine's stopping rule: its error model (second differences across neighbouring lines) is the "
+            "trapezoid's, and tau's value is now the trapezoid corrected by the P2 rule (since a66069f), "
+            "which makes a 10-deg uniform grid good to ~0.005 % on aerogel; refine's first pass is already close ("
+            + "; ".join(firsts) + ") and it refines on to its 0.3 % model target; a stopping rule on the P2 "
+            "value's own error estimate would stop it there")}
     # T3
     ref = pick("aerogel", 30.0, "refine")
     any_ok = [r for r in lab if r["sample"] == "aerogel" and r["theta_in_deg"] == 30.0
