@@ -20,12 +20,7 @@ the plant's convert() is measured by wrapping it (about 0.2 us of overhead per c
 """
 from __future__ import annotations
 
-import os
-
-# one BLAS thread, as `make bench` exports: the studies time single-threaded work on a
-# 2-core machine, and a second BLAS thread fighting the first made a cosgauss fit's CPU
-# time 5x (reduction_scaling, 2026-12-17, run without make)
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import one_blas_thread  # noqa: F401  (before numpy)
 
 import argparse
 import struct

@@ -29,12 +29,7 @@ coverage each term alone would give.  Runs go to two worker processes.
 """
 from __future__ import annotations
 
-import os
-
-# one BLAS thread, as `make bench` exports: the studies time single-threaded work on a
-# 2-core machine, and a second BLAS thread fighting the first made a cosgauss fit's CPU
-# time 5x (reduction_scaling, 2026-12-17, run without make)
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import one_blas_thread  # noqa: F401  (before numpy)
 
 import argparse
 import json

@@ -32,22 +32,28 @@ from .polygons import triangle_solid_angle_sr
 from .triangulation import HemisphereTriangulation
 
 
-def vertex_gradients(tri: HemisphereTriangulation, values: np.ndarray) -> np.ndarray:
-    """(N, 3) gradients of the linear interpolant averaged around each vertex (tangent plane)."""
+def _gradient_geometry(tri: HemisphereTriangulation):
+    """Per triangle: edges e1 = b - a, e2 = c - a, twice the planar area a2, the unit
+    normal (0 for a degenerate triangle), and per vertex the summed planar area W_v of
+    its triangles: what the linear interpolant's gradients are built from."""
     v, t = tri.vertices, tri.triangles
-    f = np.asarray(values, dtype=float)
-    a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
-    e1, e2 = b - a, c - a
+    e1, e2 = v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]
     n = np.cross(e1, e2)
     a2 = np.linalg.norm(n, axis=1)
     ok = a2 > 0
     nh = np.where(ok[:, None], n / np.where(ok, a2, 1.0)[:, None], 0.0)
+    w = np.bincount(t.ravel(), weights=np.repeat(0.5 * a2, 3), minlength=len(v))
+    return e1, e2, np.where(ok, a2, 1.0), nh, 0.5 * a2, w
+
+
+def vertex_gradients(tri: HemisphereTriangulation, values: np.ndarray) -> np.ndarray:
+    """(N, 3) gradients of the linear interpolant averaged around each vertex (tangent plane)."""
+    v, t = tri.vertices, tri.triangles
+    f = np.asarray(values, dtype=float)
+    e1, e2, a2, nh, area, w = _gradient_geometry(tri)
     df1, df2 = f[t[:, 1]] - f[t[:, 0]], f[t[:, 2]] - f[t[:, 0]]
-    grad = (np.cross(e2, nh) * df1[:, None] - np.cross(e1, nh) * df2[:, None]) / np.where(ok, a2, 1.0)[:, None]
-    area = 0.5 * a2
-    n_v = len(v)
-    w = np.bincount(t.ravel(), weights=np.repeat(area, 3), minlength=n_v)
-    g = np.stack([np.bincount(t.ravel(), weights=np.repeat(grad[:, k] * area, 3), minlength=n_v)
+    grad = (np.cross(e2, nh) * df1[:, None] - np.cross(e1, nh) * df2[:, None]) / a2[:, None]
+    g = np.stack([np.bincount(t.ravel(), weights=np.repeat(grad[:, k] * area, 3), minlength=len(v))
                   for k in range(3)], axis=1)
     g /= np.where(w > 0, w, 1.0)[:, None]
     return g - np.einsum("ij,ij->i", g, v)[:, None] * v
@@ -94,17 +100,11 @@ def quadratic_correction_weights(tri: HemisphereTriangulation, exclude=None) -> 
             h[:, ax] += np.bincount(tk[:, i], weights=d[:, ax], minlength=n_v)
             h[:, ax] -= np.bincount(tk[:, j], weights=d[:, ax], minlength=n_v)
     # the gradients, as in vertex_gradients, from every triangle
-    e1, e2 = v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]
-    n = np.cross(e1, e2)
-    a2 = np.linalg.norm(n, axis=1)
-    ok = a2 > 0
-    nh = np.where(ok[:, None], n / np.where(ok, a2, 1.0)[:, None], 0.0)
-    area = 0.5 * a2
-    w = np.bincount(t.ravel(), weights=np.repeat(area, 3), minlength=n_v)
+    e1, e2, a2, nh, area, w = _gradient_geometry(tri)
     ph = h - np.einsum("ij,ij->i", h, v)[:, None] * v
     ph /= np.where(w > 0, w, 1.0)[:, None]
     m = ph[t[:, 0]] + ph[t[:, 1]] + ph[t[:, 2]]
-    scale = area / np.where(ok, a2, 1.0)
+    scale = area / a2
     alpha = scale * np.einsum("ij,ij->i", np.cross(e2, nh), m)
     beta = -scale * np.einsum("ij,ij->i", np.cross(e1, nh), m)
     c += np.bincount(t[:, 1], weights=alpha, minlength=n_v)
