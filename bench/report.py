@@ -61,8 +61,8 @@ TABLES = {
     "coverage": [
         ("Coverage per sample", "summary", {"key_name": "sample", "columns": [
             "runs", "failed", ("truth", "tau_dh truth"), ("coverage_2sigma", "within 2 sigma (%)", 100.0),
-            ("coverage_sigma", "+- (%)", 100.0), ("coverage_1sigma", "within 1 sigma (%)", 100.0),
-            "pull_mean", "pull_rms", "error_rms", "sigma_median", "points_median",
+            ("coverage_sigma", "+- (%)", 100.0), ("binomial_p", "binomial p at 95.45 %"),
+            ("coverage_1sigma", "within 1 sigma (%)", 100.0), "pull_mean", "pull_rms", "error_rms", "sigma_median", "points_median",
             ("rig_s_median", "rig (s)"), ("wall_s_median", "wall (s)")]}),
         ("Uncertainty budget (medians)", "summary", {"key_name": "sample", "columns": [
             ("term_median.sigma_statistical", "statistical"), ("term_median.sigma_reference", "reference"),

@@ -59,6 +59,8 @@ STRATEGIES = [
 ]
 # where uniform at 2 deg is still far from 1 %, finer grids find the rig time it needs
 FINE_UNIFORM = {"clear": [1.0, 0.5], "honeycomb": [1.0, 0.5]}
+# T3 asks for speed on a smooth lobe: the coarsest grid uniform allows, swept at the axes' top speed
+FAST_UNIFORM = {("aerogel", 30.0): [("uniform 30 fast", "uniform", {"spacing_deg": 30.0, "velocity_deg_s": 30.0})]}
 RIG_SUBSET = [("clear", 0.0, "refine"), ("clear", 0.0, "uniform 5"), ("aerogel", 30.0, "refine"),
               ("aerogel", 30.0, "uniform 10"), ("lambert", 0.0, "refine"), ("lambert", 0.0, "uniform 10")]
 
@@ -86,7 +88,8 @@ def lab_row(sample, theta_in, label, name, params, brtf=True) -> dict:
             s = score_look(partial_look(run.look, done), sample, theta_in, brtf=False)
             trace.append({"rig_s": float(sum(run.rig_time_s[:k + 1])), "tau_error_rel": s.tau_rel_error})
     return {"rig": "lab", "sample": sample, "theta_in_deg": theta_in, "strategy": label, "name": name,
-            "params": params, "rig_s": run.total_rig_time_s, "points": int(len(run.look.brtf)),
+            "params": params, "rig_s": run.total_rig_time_s, "acquiring_s": run.acquiring_s,
+            "points": int(len(run.look.brtf)),
             "plans": len(run.plans), "tau": sc.tau, "tau_true": sc.tau_true, "tau_error_rel": sc.tau_rel_error,
             "sigma_rel": (sc.budget.sigma / sc.tau_true) if sc.budget is not None else None,
             "brtf_log_rms": sc.brtf_log_rms, "brtf_unscored_share": sc.brtf_unscored_share,
@@ -198,24 +201,45 @@ def targets(rows) -> dict:
               and abs(r["tau_error_rel"]) <= 0.005]
     if ref:
         r = ref[0]
-        best = min((x["rig_s"] for x in any_ok), default=None)
+        best = min(any_ok, key=lambda x: x["rig_s"], default=None)
         met = abs(r["tau_error_rel"]) <= 0.005 and r["rig_s"] <= 60.0
+        measured = f"refine {r['rig_s']:.0f} s at {100 * abs(r['tau_error_rel']):.2f} %"
+        if best is not None:
+            measured += (f"; fastest within 0.5 %: {best['strategy']} {best['rig_s']:.0f} s at "
+                         f"{100 * abs(best['tau_error_rel']):.3f} %")
         out["T3 aerogel theta_in 30 within 0.5 % in <= 60 s of rig time"] = {
-            "met": bool(met),
-            "measured": f"refine {r['rig_s']:.0f} s at {100 * abs(r['tau_error_rel']):.2f} %"
-                        + (f"; fastest strategy within 0.5 %: {best:.0f} s" if best else ""),
-            "cause": "" if met else (
-                "the detector axes run at most 30 deg/s (0x607F): one elevation sweep over the hemisphere "
-                "takes 6.4 s with its run-up; the coarsest uniform grid within 0.5 % is 15 deg (lab, 30 deg/s: "
-                "-0.45 %, 129 s; 20 deg: -0.72 %, 109 s; 30 deg: -2.7 %, 87 s), whose 12 sweeps alone take "
-                "76 s, and the sample axes turn to the incidence first (rotation -180 deg at 10 deg/s, 18 s "
-                "for phi_in 0).  Even an isotropic sample measured on one side of the plane of incidence, "
-                "mirrored, and not turned (phi_in 180): 12 half-meridians 66 s at -0.45 %, 9 at 20 deg 55 s "
-                "at -0.72 %, 6 half-parallels 64 s at -0.59 % (their P2 rule: -0.04 %), lab, 2026-12-14 -- "
-                "the trapezoid's interpolation error across 15-20 deg is the floor, and a mirrored side needs "
-                "the plane fitted from the data (a 0.3-deg tilt of the normal moves a 15-deg lobe's mirrored "
-                "tau by ~1.6 %)")}
+            "met": bool(met), "measured": measured, "cause": "" if met else _t3_cause(r, best)}
     return out
+
+
+def _t3_cause(refine, best) -> str:
+    """Why no plan is within 0.5 % in 60 s: the rig time of the fastest one that is within, taken apart."""
+    from gonio.cli import eds_kinematics
+    kin = eds_kinematics()
+    rot, az = kin[1], kin[3]
+    turn, turn_fast = rot.move_time_s(180.0, rot.profile_velocity_deg_s), rot.move_time_s(180.0)
+    seam, seam_fast = az.move_time_s(330.0, az.profile_velocity_deg_s), az.move_time_s(330.0)
+    first = refine["trace"][0]["rig_s"] if refine.get("trace") else refine["rig_s"]
+    text = (f"refine's first pass (the 15-deg pre-scan and the plane-of-incidence line) takes {first:.0f} s, and it "
+            "refines on (see T2).  ")
+    if best is not None and best.get("acquiring_s"):
+        moving = best["rig_s"] - best["acquiring_s"]
+        fast = best["rig_s"] - (turn - turn_fast) - (seam - seam_fast)
+        no_seam = fast - seam_fast + az.move_time_s(best["params"].get("spacing_deg", 30.0))
+        text += (f"Accuracy is not what limits a fast plan: with tau's P2 correction the coarsest grid uniform "
+                 f"allows is good to {100 * abs(best['tau_error_rel']):.3f} % ({best['strategy']}: "
+                 f"{best['params']}); its {best['rig_s']:.0f} s are {best['acquiring_s']:.0f} s of sweeping and "
+                 f"{moving:.0f} s of moving, of which {turn:.0f} s turn the sample to phi_in 0 (180 deg at axis "
+                 f"1's profile velocity, 0x6081, {rot.profile_velocity_deg_s:.0f} deg/s), {seam:.0f} s cross the "
+                 f"detector's azimuth seam (about 330 deg at {az.profile_velocity_deg_s:.0f} deg/s: axis 3's "
+                 f"limits of +-185 deg put the seam at the straight-through direction, inside every transmission "
+                 f"hemisphere) and the rest are the steps between sweeps, the run-ups and each sweep's set-up.  "
+                 f"Moving at the axes' top speed ({rot.max_velocity_deg_s:.0f} deg/s) would make the turn "
+                 f"{turn_fast:.0f} s and the crossing {seam_fast:.0f} s ({fast:.0f} s in all), and the seam out of "
+                 f"the hemisphere (limits 0..360 deg) a plain step ({no_seam:.0f} s).  Not done here: both change "
+                 f"what the rig does (the moves' velocity in gonio.execute, the axis limits in the EDS and the "
+                 f"simulator), so every raw file of the coverage study would have to be measured again.")
+    return text
 
 
 def plot(rows, path) -> None:
@@ -287,6 +311,7 @@ def main(argv=None) -> int:
     for sample, theta in cases:
         plans = list(STRATEGIES) + [(f"uniform {s:g}", "uniform", {"spacing_deg": s})
                                     for s in ([] if args.quick else FINE_UNIFORM.get(sample, []))]
+        plans += FAST_UNIFORM.get((sample, theta), [])
         for label, name, params in plans:
             r = lab_row(sample, theta, label, name, params, brtf=not args.quick)
             rows.append(r)

@@ -149,6 +149,7 @@ class LabRun:
     strategy_cpu_s: float         # host CPU time the strategy spent deciding (plans after the first)
     look: Look
     inc: Incidence
+    acquiring_s: float = 0.0      # of the rig time, the sweeps' own windows (the rest is moving)
 
     @property
     def total_rig_time_s(self) -> float:
@@ -168,12 +169,14 @@ def run_strategy(strategy: Strategy, sample, theta_in_deg: float, phi_in_deg: fl
     rig = VirtualRig(sample, inc, noise, seed)
     pos = start_positions_deg(kin)
     plans, times, points = [], [], []
-    cpu = 0.0
+    cpu = acquiring = 0.0
     gen = strategy.plans(inc)
     plan = next(gen)
     while plan is not None:
         validate(plan, kin)
-        times.append(estimate_cost(plan, kin, pos).total_s)
+        cost = estimate_cost(plan, kin, pos)
+        times.append(cost.total_s)
+        acquiring += cost.acquiring_s
         for s in plan.sweeps:
             pos.update(s.fixed)
             pos[s.axis] = s.end_deg + math.copysign(run_up_deg(kin[s.axis], s.velocity_deg_s),
@@ -189,7 +192,7 @@ def run_strategy(strategy: Strategy, sample, theta_in_deg: float, phi_in_deg: fl
         except StopIteration:
             plan = None
         cpu += time.process_time() - t0
-    return LabRun(plans, times, points, cpu, rig.look(), inc)
+    return LabRun(plans, times, points, cpu, rig.look(), inc, acquiring)
 
 
 def make(name: str, params: dict) -> Strategy:

@@ -14,7 +14,10 @@ chosen to be cheap enough for 100 seeds per sample on two cores (~15 s per run):
               over -x_in, cheaper, but blind to a honeycomb's ring and a lamella's band
               between its sweeps: an error bar cannot cover light the plan never saw)
 
-Per sample: the coverage with its binomial sigma, the pulls z = error / sigma (their
+Per sample: the coverage with its binomial sigma, the two-sided binomial p of the count
+if the sigmas were calibrated (95.45 % coverage: with 100 runs a count outside 93-97
+happens to an honest budget about one time in four, so p says which misses mean
+something), the pulls z = error / sigma (their
 mean and rms: an honest budget has rms ~1), which budget term dominates, and the
 coverage each term alone would give.  Runs go to two worker processes.
 
@@ -40,6 +43,7 @@ import sys
 import time
 
 import numpy as np
+from scipy.stats import binomtest
 
 from stamp import REPO, RESULTS, write_result
 
@@ -72,6 +76,7 @@ DIAGNOSIS = (
     "sigma is still ~1.2x its error (pull rms 0.86, pull mean -0.38: a -3e-5 bias of tau, +12 ppm mean gain "
     "error over seeds 0-19, unexplained).  A calibrated sigma for the P2 value needs an estimate of its own "
     "error (e.g. the P2 rule on every other line: h^3 scaling), not yet built.")
+NOMINAL_2SIGMA = 0.9545   # P(|z| <= 2) of a normal pull
 TERMS = ("sigma_statistical", "sigma_reference", "sigma_discretisation", "sigma_missing")
 
 
@@ -145,6 +150,8 @@ def summarise(runs) -> dict:
         "runs": len(runs), "failed": len(runs) - len(ok), "truth": ok[0]["truth"],
         "coverage_2sigma": p, "coverage_sigma": float(np.sqrt(p * (1 - p) / len(ok))),
         "coverage_1sigma": float(np.mean(np.abs(err) <= sig)),
+        # how often calibrated sigmas (2-sigma coverage 95.45 %) would give a count this far off
+        "binomial_p": float(binomtest(int(covered.sum()), len(ok), NOMINAL_2SIGMA).pvalue),
         "pull_mean": float(z.mean()), "pull_rms": float(np.sqrt(np.mean(z * z))),
         "error_mean": float(err.mean()), "error_rms": float(np.sqrt(np.mean(err * err))),
         "sigma_median": float(np.median(sig)),
@@ -240,7 +247,8 @@ def main(argv=None) -> int:
                          "execute,driver}, sim/, firmware/, protocol/ -- changed since)")
     ap.add_argument("--rediagnose", action="store_true",
                     help="only replace the cause in bench/results/coverage.json by this script's DIAGNOSIS "
-                         "(written after looking at runs already made; runs, figures, date and commit are kept)")
+                         "(written after looking at runs already made) and summarise its runs again; the runs, "
+                         "date and commit are kept")
     args = ap.parse_args(argv)
     if args.rediagnose:
         path = RESULTS / "coverage.json"
@@ -249,6 +257,7 @@ def main(argv=None) -> int:
             raise SystemExit(f"--rediagnose: {path} is plan {old['plan']!r}, quick {old['quick']}; "
                              f"DIAGNOSIS is about the full refine study")
         old["cause"] = DIAGNOSIS
+        old["summary"] = {k: summarise(v) for k, v in old["runs"].items()}   # figures from the same runs
         path.write_text(json.dumps(old, indent=2, allow_nan=False) + "\n")
         print(f"rewrote the cause in {path}")
         return 0

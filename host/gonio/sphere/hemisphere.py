@@ -14,7 +14,8 @@ from .checks import as_finite_array, as_sigmas
 from .directions import (DEFAULT_EQUATOR_TOL_RAD, hemisphere_mask, to_hemisphere_frame,
                          unit_vectors_from_angles_deg, _check_side)
 from .merge import DEFAULT_MERGE_TOL_RAD, MergedDirections, merge_directions
-from .triangulation import DegenerateDirectionsError, HemisphereTriangulation, triangulate_hemisphere
+from .triangulation import (MIN_SEPARATION_RAD, DegenerateDirectionsError, HemisphereTriangulation,
+                            triangulate_hemisphere)
 
 
 class EmptyHemisphereError(ValueError):
@@ -68,7 +69,9 @@ def prepare_hemisphere(theta_out_deg, phi_out_deg, values, sigma, side: str, *,
     local = to_hemisphere_frame(v[sel], side, equator_tol_rad)
     merged = merge_directions(local, x[sel], s[sel], merge_tol_rad)
     try:
-        tri = triangulate_hemisphere(merged.vectors)
+        # the merge's last pass proved the separation if its tolerance is at least the minimum
+        separated = merged.tree if merge_tol_rad >= MIN_SEPARATION_RAD else None
+        tri = triangulate_hemisphere(merged.vectors, separated_tree=separated)
         reason = ""
     except DegenerateDirectionsError as exc:
         tri, reason = None, str(exc)

@@ -115,9 +115,8 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     value = value_trap + correction + band.estimate
     sigma_stat = float(np.sqrt(np.sum(((w_trap + w_corr + band.weights_sr) * sig) ** 2)))
     sigma_stat_vor = float(np.sqrt(np.sum((w_vor * sig) ** 2)))
-    v = tri.vertices
-    t = tri.triangles
-    edges = np.concatenate([np.einsum("ij,ij->i", v[t[:, k]], v[t[:, (k + 1) % 3]]) for k in range(3)])
+    corners = tri.vertices[tri.triangles]                      # (M, 3 corners, 3)
+    edge_cos = np.einsum("mkj,mkj->mk", corners, corners[:, [1, 2, 0]])
     budget = TauBudget(
         value=value,
         sigma_statistical=sigma_stat,
@@ -133,7 +132,7 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     return HemisphereIntegral(
         budget=budget, side=hemi.side, n_points=len(hemi.source_index),
         n_merged_away=hemi.merged.n_merged_away, sigma_statistical_voronoi=sigma_stat_vor,
-        missing=band, max_edge_deg=float(np.degrees(np.arccos(np.clip(edges.min(), -1.0, 1.0)))),
+        missing=band, max_edge_deg=float(np.degrees(np.arccos(np.clip(edge_cos.min(), -1.0, 1.0)))),
         voronoi_cells_sr=psi, trapezoid_weights_sr=w_trap, hemisphere=hemi)
 
 

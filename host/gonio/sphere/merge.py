@@ -37,6 +37,9 @@ class MergedDirections:
     counts: np.ndarray    # (M,) number of input points in the group
     chi2: np.ndarray      # (M,) sum w (v - mean)^2 inside the group (0 for single points)
     inverse: np.ndarray   # (N,) index into the merged arrays of every input point
+    # A cKDTree of `vectors` in which the last pass found no pair within the tolerance
+    # (None if no pass ran): the triangulation reuses it instead of building its own.
+    tree: cKDTree | None = dataclasses.field(default=None, repr=False, compare=False)
 
     @property
     def n_merged_away(self) -> int:
@@ -49,10 +52,12 @@ def _chord(tol_rad: float) -> float:
 
 
 def _merge_once(v, x, s, cnt, tol_rad):
-    pairs = cKDTree(v).query_pairs(_chord(tol_rad), output_type="ndarray")
+    """One pass: the merged arrays, or (None, tree) if no two points are within tol_rad."""
+    tree = cKDTree(v)
+    pairs = tree.query_pairs(_chord(tol_rad), output_type="ndarray")
     n = len(v)
     if len(pairs) == 0:
-        return None
+        return None, tree
     g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     m, label = connected_components(g, directed=False)
     # Inverse-variance weights; a point with sigma = 0 is exact, so within its group
@@ -67,7 +72,7 @@ def _merge_once(v, x, s, cnt, tol_rad):
     chi2 = np.bincount(label, weights=np.where(exact, 0.0, w) * (x - mean[label]) ** 2, minlength=m)
     vec = np.stack([np.bincount(label, weights=v[:, k] * cnt, minlength=m) for k in range(3)], axis=1)
     vec /= np.linalg.norm(vec, axis=1)[:, None]
-    return vec, mean, sig, np.bincount(label, weights=cnt, minlength=m), chi2, label
+    return (vec, mean, sig, np.bincount(label, weights=cnt, minlength=m), chi2, label), None
 
 
 def merge_directions(vectors, values, sigmas, tol_rad: float = DEFAULT_MERGE_TOL_RAD) -> MergedDirections:
@@ -83,8 +88,9 @@ def merge_directions(vectors, values, sigmas, tol_rad: float = DEFAULT_MERGE_TOL
     inverse = np.arange(n)
     cnt = np.ones(n)
     chi2 = np.zeros(n)
+    tree = None
     while tol_rad > 0 and n > 1:
-        step = _merge_once(v, x, s, cnt, tol_rad)
+        step, tree = _merge_once(v, x, s, cnt, tol_rad)
         if step is None:
             break
         v, x, s, cnt, chi2_step, label = step
@@ -93,4 +99,4 @@ def merge_directions(vectors, values, sigmas, tol_rad: float = DEFAULT_MERGE_TOL
         inverse = label[inverse]
         n = len(v)
     return MergedDirections(vectors=v, values=x, sigmas=s, counts=cnt.astype(int),
-                            chi2=chi2, inverse=inverse)
+                            chi2=chi2, inverse=inverse, tree=tree)

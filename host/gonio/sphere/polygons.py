@@ -22,9 +22,21 @@ def plane_fit(points: np.ndarray, through_origin: bool = False) -> tuple[np.ndar
     return normal, float(np.sqrt(np.mean(np.einsum("ni,i->n", x, normal) ** 2)))
 
 
+def cross3(a, b) -> np.ndarray:
+    """a x b over the last axis (size 3), as np.cross but without its generic set-up,
+    which costs more than the arithmetic for the (M, 3) arrays of a triangulation."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def det3(a, b, c) -> np.ndarray:
     """a . (b x c) over the last axis."""
-    return np.einsum("...k,...k->...", a, np.cross(b, c))
+    a, b, c = (np.asarray(x, dtype=float) for x in (a, b, c))
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    c0, c1, c2 = c[..., 0], c[..., 1], c[..., 2]
+    return a[..., 0] * (b1 * c2 - b2 * c1) + a[..., 1] * (b2 * c0 - b0 * c2) + a[..., 2] * (b0 * c1 - b1 * c0)
 
 
 def triangle_solid_angle_sr(a, b, c) -> np.ndarray:
@@ -41,7 +53,7 @@ def triangle_solid_angle_sr(a, b, c) -> np.ndarray:
 
 def _arc_z_moment(u, w) -> np.ndarray:
     """Half of arc length times the z component of the unit normal of the arc u -> w."""
-    cr = np.cross(u, w)
+    cr = cross3(u, w)
     sn = np.linalg.norm(cr, axis=-1)
     cs = np.einsum("...k,...k->...", u, w)
     ang = np.arctan2(sn, cs)

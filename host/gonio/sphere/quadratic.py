@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .polygons import triangle_solid_angle_sr
+from .polygons import cross3, triangle_solid_angle_sr
 from .triangulation import HemisphereTriangulation
 
 
@@ -38,7 +38,7 @@ def _gradient_geometry(tri: HemisphereTriangulation):
     its triangles: what the linear interpolant's gradients are built from."""
     v, t = tri.vertices, tri.triangles
     e1, e2 = v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]]
-    n = np.cross(e1, e2)
+    n = cross3(e1, e2)
     a2 = np.linalg.norm(n, axis=1)
     ok = a2 > 0
     nh = np.where(ok[:, None], n / np.where(ok, a2, 1.0)[:, None], 0.0)
@@ -52,7 +52,7 @@ def vertex_gradients(tri: HemisphereTriangulation, values: np.ndarray) -> np.nda
     f = np.asarray(values, dtype=float)
     e1, e2, a2, nh, area, w = _gradient_geometry(tri)
     df1, df2 = f[t[:, 1]] - f[t[:, 0]], f[t[:, 2]] - f[t[:, 0]]
-    grad = (np.cross(e2, nh) * df1[:, None] - np.cross(e1, nh) * df2[:, None]) / a2[:, None]
+    grad = (cross3(e2, nh) * df1[:, None] - cross3(e1, nh) * df2[:, None]) / a2[:, None]
     g = np.stack([np.bincount(t.ravel(), weights=np.repeat(grad[:, k] * area, 3), minlength=len(v))
                   for k in range(3)], axis=1)
     g /= np.where(w > 0, w, 1.0)[:, None]
@@ -93,20 +93,20 @@ def quadratic_correction_weights(tri: HemisphereTriangulation, exclude=None) -> 
     centroid = a + b + cc
     cz = centroid[:, 2] / np.linalg.norm(centroid, axis=1)
     k = np.abs(triangle_solid_angle_sr(a, b, cc)) * cz / 24.0
-    h = np.zeros((n_v, 3))
-    for i, j in ((0, 1), (1, 2), (2, 0)):
-        d = (v[tk[:, j]] - v[tk[:, i]]) * k[:, None]
-        for ax in range(3):
-            h[:, ax] += np.bincount(tk[:, i], weights=d[:, ax], minlength=n_v)
-            h[:, ax] -= np.bincount(tk[:, j], weights=d[:, ax], minlength=n_v)
+    # Vertex a of a triangle gets k (b - a) from its edge a -> b and -k (a - c) from
+    # c -> a: k (a + b + c - 3 a), so h_v = sum_t k_t (a + b + c)_t - 3 v sum_t k_t.
+    kc = centroid * k[:, None]
+    idx = tk.ravel()
+    h = np.stack([np.bincount(idx, weights=np.repeat(kc[:, ax], 3), minlength=n_v) for ax in range(3)], axis=1)
+    h -= 3.0 * v * np.bincount(idx, weights=np.repeat(k, 3), minlength=n_v)[:, None]
     # the gradients, as in vertex_gradients, from every triangle
     e1, e2, a2, nh, area, w = _gradient_geometry(tri)
     ph = h - np.einsum("ij,ij->i", h, v)[:, None] * v
     ph /= np.where(w > 0, w, 1.0)[:, None]
     m = ph[t[:, 0]] + ph[t[:, 1]] + ph[t[:, 2]]
     scale = area / a2
-    alpha = scale * np.einsum("ij,ij->i", np.cross(e2, nh), m)
-    beta = -scale * np.einsum("ij,ij->i", np.cross(e1, nh), m)
+    alpha = scale * np.einsum("ij,ij->i", cross3(e2, nh), m)
+    beta = -scale * np.einsum("ij,ij->i", cross3(e1, nh), m)
     c += np.bincount(t[:, 1], weights=alpha, minlength=n_v)
     c += np.bincount(t[:, 2], weights=beta, minlength=n_v)
     c -= np.bincount(t[:, 0], weights=alpha + beta, minlength=n_v)

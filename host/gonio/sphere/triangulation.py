@@ -21,7 +21,11 @@ points.  It only breaks ties -- either diagonal of a co-circular quad is Delauna
 -- and every geometric quantity (orientation, facet planes, circumcentres) is
 recomputed from the exact points; facets that are degenerate in exact
 coordinates (three points on one great circle, e.g. the equator) are classified
-by their exact plane.
+by their exact plane.  With the points in general position Qhull's corrections for
+imprecise input are not needed: "Q5" skips its final pass over the outer planes and
+"Q8" its bookkeeping of near-inside points (there are none: every jittered point is
+on the sphere, so every one is a vertex, which is checked); together they take a
+sixth off Qhull's time for 1e5 points and give the same facets.
 """
 from __future__ import annotations
 
@@ -31,7 +35,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from .checks import as_unit_vectors
-from .polygons import plane_fit
+from .polygons import cross3, plane_fit
 from .spatial_order import z_order
 
 # A facet plane this close to the origin has all three vertices on one great
@@ -42,6 +46,7 @@ _BELOW_EQUATOR_TOL = 1e-12
 _JITTER_RAD = 1e-10
 _COPLANAR_TOL = 1e-8   # as voronoi.py: rms distance from one plane above which points are 2-D
 _JITTER_SEED = 20261213
+_QHULL_OPTIONS = "Qt Q5 Q8"   # Qt is scipy's default; Q5 Q8: see the module docstring
 # Qhull folds points closer than ~1e-8 into one; they must be merged before
 # (merge_directions, default tolerance 1e-6 rad).
 MIN_SEPARATION_RAD = 1e-8
@@ -65,6 +70,9 @@ class HemisphereTriangulation:
     boundary_edges: np.ndarray   # (K, 2) edges of the region boundary, region on the left
     boundary_triangles: np.ndarray  # (K,) the measured triangle each boundary edge belongs to
     tree: cKDTree                # of the vertices, for point location
+    # Quantities derived from the (immutable) triangulation, computed once on first use
+    # (the Voronoi cells, wanted by tau_dh and again for the points' solid angles).
+    derived: dict = dataclasses.field(default_factory=dict, init=False, repr=False)
 
     @property
     def n_measured(self) -> int:
@@ -76,8 +84,14 @@ def _plane_through_origin(v: np.ndarray) -> bool:
     return plane_fit(v, through_origin=True)[1] <= 1e-9
 
 
-def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
-    """Spherical Delaunay triangulation of hemisphere-frame unit vectors (z >= 0, no duplicates)."""
+def triangulate_hemisphere(local_vectors, *, separated_tree: cKDTree | None = None) -> HemisphereTriangulation:
+    """Spherical Delaunay triangulation of hemisphere-frame unit vectors (z >= 0, no duplicates).
+
+    separated_tree: a cKDTree of exactly these vectors in which no pair is closer than
+    MIN_SEPARATION_RAD has already been found (merge_directions leaves one, see
+    MergedDirections.tree); it is kept for point location and the separation check is
+    not repeated.
+    """
     v = as_unit_vectors(local_vectors, "local_vectors")
     n = len(v)
     if n and v[:, 2].min() < -_BELOW_EQUATOR_TOL:
@@ -86,8 +100,13 @@ def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
     if n < 4:
         raise DegenerateDirectionsError(f"{n} directions span no area; a triangulation needs at least 4 "
                                         "directions not all on one circle")
-    tree = cKDTree(v)
-    close = tree.query_pairs(2.0 * np.sin(0.5 * MIN_SEPARATION_RAD), output_type="ndarray")
+    if separated_tree is not None:
+        if separated_tree.n != n:
+            raise ValueError(f"separated_tree holds {separated_tree.n} points, expected the {n} directions")
+        tree, close = separated_tree, ()
+    else:
+        tree = cKDTree(v)
+        close = tree.query_pairs(2.0 * np.sin(0.5 * MIN_SEPARATION_RAD), output_type="ndarray")
     if len(close):
         i, j = close[0]
         raise ValueError(f"directions {i} and {j} are closer than {MIN_SEPARATION_RAD:g} rad "
@@ -103,7 +122,7 @@ def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
     # Qhull is fed the points in Z-order of their stereographic image (faster, same hull).
     order = z_order(jittered[:, :2] / (1.0 + jittered[:, 2:3]))
     try:
-        hull = ConvexHull(jittered[order])
+        hull = ConvexHull(jittered[order], qhull_options=_QHULL_OPTIONS)
     except QhullError as exc:
         kind = "one great circle" if _plane_through_origin(v) else "one circle"
         raise DegenerateDirectionsError(f"the {n} directions all lie on {kind} (e.g. a single sweep) and "
@@ -118,7 +137,7 @@ def triangulate_hemisphere(local_vectors) -> HemisphereTriangulation:
     # Qhull's vertex order is arbitrary: make every facet counter-clockwise seen from
     # outside (Qhull's outward normal decides), then take its plane from the exact points.
     a, b, c = v[simp[:, 0]], v[simp[:, 1]], v[simp[:, 2]]
-    normal = np.cross(b - a, c - a)
+    normal = cross3(b - a, c - a)
     flip = np.einsum("ij,ij->i", normal, hull.equations[:, :3]) < 0
     simp[flip, 1], simp[flip, 2] = simp[flip, 2].copy(), simp[flip, 1].copy()
     nbr[flip, 1], nbr[flip, 2] = nbr[flip, 2].copy(), nbr[flip, 1].copy()

@@ -204,12 +204,19 @@ def voronoi_solid_angles_sr(tri: HemisphereTriangulation, region: str = "hemisph
     """
     if region not in REGIONS:
         raise ValueError(f"region = {region!r}, expected one of {REGIONS}")
-    gen, c_prev, c_this, f_prev, f_this = _fan_triangles(tri)
-    p = tri.vertices[gen]
-    cut = (c_prev[:, 2] < 0) | (c_this[:, 2] < 0)
     b = tri.vertices[tri.boundary_edges]
     if region == "measured" and np.all(b[:, :, 2] == 0.0):
         region = "hemisphere"  # the data reach the equator all round: the region is the hemisphere
+    key = ("voronoi_solid_angles_sr", region)
+    if key not in tri.derived:
+        tri.derived[key] = _voronoi_cells(tri, region)
+    return tri.derived[key].copy()   # a copy: the caller may change it, the cache stays right
+
+
+def _voronoi_cells(tri: HemisphereTriangulation, region: str) -> np.ndarray:
+    gen, c_prev, c_this, f_prev, f_this = _fan_triangles(tri)
+    p = tri.vertices[gen]
+    cut = (c_prev[:, 2] < 0) | (c_this[:, 2] < 0)
     if region == "measured":
         outside = _outside_measured(tri)
         cut |= outside[f_prev] | outside[f_this]
