@@ -81,12 +81,18 @@ def lab_row(sample, theta_in, label, name, params, brtf=True) -> dict:
     if brtf:
         sc = score_look(run.look, sample, theta_in, brtf=True)
     trace = []
+    # the strategy's own estimate of tau's error after each plan (refine keeps them: history[k]
+    # is what it concluded from the data of plans 0..k)
+    history = strategy.history[-1] if getattr(strategy, "history", None) else []
     if len(run.plans) > 1:
         done = 0
         for k, plan in enumerate(run.plans):
             done += len(plan.sweeps)
             s = score_look(partial_look(run.look, done), sample, theta_in, brtf=False)
-            trace.append({"rig_s": float(sum(run.rig_time_s[:k + 1])), "tau_error_rel": s.tau_rel_error})
+            point = {"rig_s": float(sum(run.rig_time_s[:k + 1])), "tau_error_rel": s.tau_rel_error}
+            if k < len(history):
+                point["tau_error_estimate"] = float(history[k]["err_tau"])
+            trace.append(point)
     return {"rig": "lab", "sample": sample, "theta_in_deg": theta_in, "strategy": label, "name": name,
             "params": params, "rig_s": run.total_rig_time_s, "acquiring_s": run.acquiring_s,
             "points": int(len(run.look.brtf)),
@@ -160,11 +166,7 @@ def targets(rows) -> dict:
                 met &= t_r <= 0.2 * t_u
     out["T1 refine <= 1/5 of uniform's rig time to 1 % on clear and honeycomb"] = {
         "met": bool(met and parts), "measured": "; ".join(parts),
-        "cause": "" if met else (
-            "refine's stopping rule: its error model (second differences across neighbouring lines) "
-            "overstates the error of a thin ring ~100-fold (estimate 1.3 % when the error is 0.01 %), so "
-            "it refines on to its 0.3 % target long after the ring is integrated; stopping when it first "
-            "is within 1 % would give the ratio in parentheses' time")}
+        "cause": "" if met else _t1_cause(pick("honeycomb", 30.0, "refine"), pick("honeycomb", 30.0, "uniform"))}
     # T2
     parts, met = [], True
     for sample, theta in (("lambert", 0.0), ("aerogel", 0.0), ("aerogel", 30.0), ("aerogel", 60.0)):
@@ -210,6 +212,30 @@ def targets(rows) -> dict:
         out["T3 aerogel theta_in 30 within 0.5 % in <= 60 s of rig time"] = {
             "met": bool(met), "measured": measured, "cause": "" if met else _t3_cause(r, best)}
     return out
+
+
+def _t1_cause(refine_rows, uniform_rows) -> str:
+    """Why refine spends more than it needs on a thin ring: its estimate against its error, pass by pass."""
+    text = ("refine's stopping rule: its error model (second differences across neighbouring lines) "
+            "overstates the error of a thin ring, so it refines on to its 0.3 % target long after the ring is "
+            "integrated")
+    row = refine_rows[0] if refine_rows else {}
+    pts = [p for p in row.get("trace", []) if "tau_error_estimate" in p]
+    settled = first_reached(row, 0.01) if row else None
+    if pts and settled is not None:
+        at = next(p for p in pts if p["rig_s"] == settled)
+        last = pts[-1]
+        t_u, _ = rig_time_to(uniform_rows, 0.01) if uniform_rows else (None, None)
+        text += (f" (honeycomb 30: from {settled:.0f} s on, where it stays within 1 %, its estimate was "
+                 f"{100 * at['tau_error_estimate']:.2f} % against an error of {100 * abs(at['tau_error_rel']):.2f} %; "
+                 f"after its last pass, at {last['rig_s']:.0f} s, {100 * last['tau_error_estimate']:.2f} % against "
+                 f"{100 * abs(last['tau_error_rel']):.3f} %)")
+        if t_u:
+            text += (f"; stopped at {settled:.0f} s it would take {settled / t_u:.2f} of uniform's time, so the "
+                     f"pre-scan and the early passes are also too slow to reach a fifth: its first passes see the "
+                     f"ring only in part (errors of up to {100 * max(abs(p['tau_error_rel']) for p in pts):.0f} % on "
+                     f"the way)")
+    return text
 
 
 def _t3_cause(refine, best) -> str:
