@@ -231,10 +231,9 @@ def _t1_cause(refine_rows, uniform_rows) -> str:
                  f"after its last pass, at {last['rig_s']:.0f} s, {100 * last['tau_error_estimate']:.2f} % against "
                  f"{100 * abs(last['tau_error_rel']):.3f} %)")
         if t_u:
-            text += (f"; stopped at {settled:.0f} s it would take {settled / t_u:.2f} of uniform's time, so the "
-                     f"pre-scan and the early passes are also too slow to reach a fifth: its first passes see the "
-                     f"ring only in part (errors of up to {100 * max(abs(p['tau_error_rel']) for p in pts):.0f} % on "
-                     f"the way)")
+            text += (f"; stopped at {settled:.0f} s it would take {settled / t_u:.2f} of uniform's time: even a "
+                     f"perfect stopping rule would miss a fifth, because its early passes find the ring piece by "
+                     f"piece (errors of up to {100 * max(abs(p['tau_error_rel']) for p in pts):.0f} % on the way)")
     return text
 
 

@@ -70,3 +70,9 @@ def test_merge_refuses_negative_sigma_nan_values_and_wrong_shapes():
         sphere.merge_directions(v, [1, np.nan, 3], [0.1, 0.1, 0.1])
     with pytest.raises(ValueError, match=r"expected \(3,\)"):
         sphere.merge_directions(v, [1, 2], [0.1, 0.1])
+
+
+def test_merge_refuses_a_tolerance_beyond_pi():
+    v = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    with pytest.raises(ValueError, match=r"tol_rad = 7 rad: expected 0..pi"):
+        sphere.merge_directions(v, np.zeros(2), np.zeros(2), tol_rad=7.0)

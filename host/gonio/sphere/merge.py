@@ -85,6 +85,8 @@ def merge_directions(vectors, values, sigmas, tol_rad: float = DEFAULT_MERGE_TOL
     x = as_finite_array(values, "values", (n,))
     s = as_sigmas(sigmas, "sigmas", (n,))
     tol_rad = as_nonnegative_scalar(tol_rad, "tol_rad")
+    if tol_rad > np.pi:
+        raise ValueError(f"tol_rad = {tol_rad:g} rad: expected 0..pi (directions farther apart than pi do not exist)")
     inverse = np.arange(n)
     cnt = np.ones(n)
     chi2 = np.zeros(n)
