@@ -195,8 +195,13 @@ def targets(rows) -> dict:
             "refine's stopping rule: its error model (second differences across neighbouring lines) is the "
             "trapezoid's, and tau's value is now the trapezoid corrected by the P2 rule (since a66069f), "
             "which makes a 10-deg uniform grid good to ~0.005 % on aerogel; refine's first pass is already close ("
-            + "; ".join(firsts) + ") and it refines on to its 0.3 % model target; a stopping rule on the P2 "
-            "value's own error estimate would stop it there")}
+            + "; ".join(firsts) + ") and it refines on to its 0.3 % model target.  Tried on 2026-12-17 (branch "
+            "refine-p2-stop, notes/README-p2-stop.md): a stopping rule on what the P2 correction leaves (the "
+            "change of curvature across a gap) stops it after one or two passes (lab: aerogel 0 144 s at 0.068 %, "
+            "30 177 s at 0.049 %, 60 194 s at 0.027 %, ratios 0.70, 0.80, 0.21: T2 met), but on the rig "
+            "polymer's tau then comes out 0.05 % high in 3 of 4 seeds against discretisation sigmas |Q - T| of "
+            "2e-5..6e-5 (z up to +16): the rule may only trust the P2 value once the reduction estimates that "
+            "value's own error, and the two must land together with the coverage study measured again")}
     # T3
     ref = pick("aerogel", 30.0, "refine")
     any_ok = [r for r in lab if r["sample"] == "aerogel" and r["theta_in_deg"] == 30.0
