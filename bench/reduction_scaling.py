@@ -242,7 +242,8 @@ def main():
         "target": "one 1e5-point incidence (areas, tau both ways, one grid) in <= 2 s; cost no faster than N log N",
         "target_met": met, "quick": bool(args.quick), "cause": cause,
         "description": "sphere numerics of one incidence vs number of points (bench/reduction_scaling.py)",
-        "grid": "1 x 1 deg, theta 90..180, phi 0..359", "rows": rows, "summary": summary, "plot": png.name})
+        "grid": "1 x 1 deg, theta 90..180, phi 0..359", "rows": rows, "summary": summary, "plot": png.name,
+        "notes": "CPU time of this process; " + MACHINE_NOTE})
     print(f"exponents (cpu, upper half of N; N log N {nlogn:.2f}): "
           + ", ".join(f"{k} {v:.2f}" for k, v in exps.items()))
     if cpu_1e5 is not None:
