@@ -116,10 +116,11 @@ AEROGEL_0 = [-0.0281151, 0.21526, 0.688977, 0.0626942, 1.83586, 0.0120551]
 
 
 # what a run over budget was traced to (a statement of a diagnosis, reported beside the figures)
-MACHINE_NOTE = ("the machine: this shared 2-vCPU AMD EPYC runs the same code 20-40 % slower from one minute to "
-                "the next (2026-12-17, 1e5 points, the same commit: 1.81-2.51 s); interleaved with the code before "
-                "7dce942 in the same minutes the median was 2.03-2.23 s against 2.45-2.92 s; Qhull alone is 1.0-1.2 s "
-                "of it; the Intel Xeon of 2026-12-14 ran the older code in 1.73 s")
+MACHINE_NOTE = ("the machine: this shared 2-vCPU AMD EPYC runs the same code up to 1.7x slower from one hour, "
+                "even one minute, to the next (2026-12-17, 1e5 points, code of 7dce942 and later: medians of "
+                "1.47-2.11 s, single runs 1.44-2.51 s); interleaved with the code before 7dce942 in the same "
+                "minutes the median was 2.03-2.23 s against 2.45-2.92 s; Qhull alone is 1.0-1.2 s of a slow "
+                "minute's total; the Intel Xeon of 2026-12-14 ran the older code in 1.73 s")
 
 
 def time_fit(theta, phi, seed=0):
