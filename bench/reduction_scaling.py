@@ -46,6 +46,7 @@ from gonio.models.registry import make_model
 from gonio.reduced import IncidenceBRTF
 
 SIZES = [1000, 3000, 10000, 30000, 100000, 200000]
+BUDGET_POINTS = 100000   # the budget: this many points reduced in <= 2 s
 GRID_THETA = np.arange(90.0, 180.0 + 1e-9, 1.0)
 GRID_PHI = np.arange(0.0, 360.0, 1.0)
 
@@ -186,8 +187,8 @@ def main():
         theta, phi, v, c = rig_pattern(n)
         f = brtf_of(v, c)
         s = 0.005 * f + 1e-4
-        # the budget's size gets more runs: this shared VM's speed wanders by +-20 % within a minute
-        repeats = 7 if n <= 10000 or n == 100000 else 5 if n <= 30000 else 3
+        # the budget's size gets more runs: this shared VM's speed wanders (MACHINE_NOTE)
+        repeats = 7 if n <= 10000 or n == BUDGET_POINTS else 5 if n <= 30000 else 3
         if args.quick:
             repeats = 3
         runs = [time_once(theta, phi, f, s) for _ in range(repeats)]
@@ -217,9 +218,9 @@ def main():
             for k in STAGES}
     slope_wall = float(np.polyfit(np.log(ns[upper]), np.log([r["median_s"]["total"] for r in np.array(rows)[upper]]),
                                   1)[0])
-    at = lambda key, stage: next((r[key][stage] for r in rows if abs(r["n_points"] - 1e5) < 2e4), None)  # noqa: E731
+    at = lambda key, stage: next((r[key][stage] for r in rows if abs(r["n_points"] - BUDGET_POINTS) < 2e4), None)  # noqa: E731
     cpu_1e5, wall_1e5 = at("median_cpu_s", "total"), at("median_s", "total")
-    runs_1e5 = next((r["total_cpu_s_runs"] for r in rows if abs(r["n_points"] - 1e5) < 2e4), [])
+    runs_1e5 = next((r["total_cpu_s_runs"] for r in rows if abs(r["n_points"] - BUDGET_POINTS) < 2e4), [])
     # cost per N log N from the smallest to the largest size of the upper half: flat or falling
     # means no faster than N log N
     per = [r["median_cpu_s"]["total"] / (r["n_points"] * np.log(r["n_points"])) for r in np.array(rows)[upper]]

@@ -6,6 +6,7 @@ import pytest
 
 from . import sphere_patterns as pat
 from gonio import sphere
+from gonio.sphere.merge import DEFAULT_MERGE_TOL_RAD
 from gonio.sphere.polygons import cross3, det3
 from gonio.sphere.triangulation import triangulate_hemisphere
 
@@ -53,6 +54,11 @@ def test_the_merges_tree_gives_the_same_triangulation_as_a_fresh_one():
     t, p = PATTERNS["rig sweeps 1 deg x 10 deg"]
     hemi = _hemi(t, p)
     assert hemi.merged.tree is not None and hemi.merged.tree.n == len(hemi.merged.vectors)
+    assert hemi.merged.separation_rad == DEFAULT_MERGE_TOL_RAD
+    # no merge, no proof of separation: the triangulation checks for itself
+    unmerged = sphere.merge_directions(hemi.merged.vectors, np.zeros(len(hemi.merged.vectors)),
+                                       np.zeros(len(hemi.merged.vectors)), tol_rad=0.0)
+    assert unmerged.tree is None and unmerged.separation_rad == 0.0
     fresh = triangulate_hemisphere(hemi.merged.vectors)
     assert np.array_equal(fresh.triangles, hemi.triangulation.triangles)
     assert np.array_equal(fresh.neighbors, hemi.triangulation.neighbors)

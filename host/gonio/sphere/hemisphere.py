@@ -10,7 +10,7 @@ import dataclasses
 
 import numpy as np
 
-from .checks import as_finite_array, as_nonnegative_scalar, as_sigmas
+from .checks import as_finite_array, as_sigmas
 from .directions import (DEFAULT_EQUATOR_TOL_RAD, hemisphere_mask, to_hemisphere_frame,
                          unit_vectors_from_angles_deg, _check_side)
 from .merge import DEFAULT_MERGE_TOL_RAD, MergedDirections, merge_directions
@@ -69,10 +69,8 @@ def prepare_hemisphere(theta_out_deg, phi_out_deg, values, sigma, side: str, *,
     local = to_hemisphere_frame(v[sel], side, equator_tol_rad)
     merged = merge_directions(local, x[sel], s[sel], merge_tol_rad)
     try:
-        # the merge's last pass proved the separation if its search radius (the chord of its
-        # tolerance, growing with it up to pi) is at least the minimum's
-        tol = as_nonnegative_scalar(merge_tol_rad, "merge_tol_rad")
-        separated = merged.tree if MIN_SEPARATION_RAD <= tol <= np.pi else None
+        # the merge's last pass already proved the separation Qhull needs, if it looked that close
+        separated = merged.tree if merged.separation_rad >= MIN_SEPARATION_RAD else None
         tri = triangulate_hemisphere(merged.vectors, separated_tree=separated)
         reason = ""
     except DegenerateDirectionsError as exc:

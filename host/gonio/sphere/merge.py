@@ -37,9 +37,11 @@ class MergedDirections:
     counts: np.ndarray    # (M,) number of input points in the group
     chi2: np.ndarray      # (M,) sum w (v - mean)^2 inside the group (0 for single points)
     inverse: np.ndarray   # (N,) index into the merged arrays of every input point
-    # A cKDTree of `vectors` in which the last pass found no pair within the tolerance
-    # (None if no pass ran): the triangulation reuses it instead of building its own.
+    # A cKDTree of `vectors` in which the last pass found no pair closer than
+    # separation_rad (None, 0 if no such pass ran): the triangulation reuses it
+    # instead of building its own and checking the separation again.
     tree: cKDTree | None = dataclasses.field(default=None, repr=False, compare=False)
+    separation_rad: float = 0.0
 
     @property
     def n_merged_away(self) -> int:
@@ -101,4 +103,5 @@ def merge_directions(vectors, values, sigmas, tol_rad: float = DEFAULT_MERGE_TOL
         inverse = label[inverse]
         n = len(v)
     return MergedDirections(vectors=v, values=x, sigmas=s, counts=cnt.astype(int),
-                            chi2=chi2, inverse=inverse, tree=tree)
+                            chi2=chi2, inverse=inverse, tree=tree,
+                            separation_rad=tol_rad if tree is not None else 0.0)
