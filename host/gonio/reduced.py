@@ -29,6 +29,8 @@ class TauBudget:
     missing_estimate: float = 0.0  # included in value: the estimated contribution of the unmeasured band
     value_quadratic: float = float("nan")  # the quadratic (P2) rule over the measured region
     coverage: float = 1.0        # fraction of the hemisphere's projected solid angle measured
+    value_half_a: float | None = None  # the same rule on every other line (one half, then the other):
+    value_half_b: float | None = None  # their spread gives sigma_discretisation (None: not halved)
 
     @property
     def sigma(self) -> float:

@@ -19,6 +19,7 @@ from .gain import GainCalibration, calibrate_gains
 from .lag import LagCheck, lag_check
 from .lamp_stability import DEFAULT as DEFAULT_LAMP_STABILITY
 from .lamp_stability import LampStability, rasters_agree
+from .line_halves import line_halves
 from .noise import proportional_noise
 from .reference import ReferenceBeam, raster_integral, reference_from_raster
 from .samples import SweepSamples, sweep_samples
@@ -274,10 +275,33 @@ def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) ->
         region = np.zeros(len(merged.values), dtype=bool)
         np.logical_or.at(region, merged.inverse, from_block & box.contains(az, el))
         sigma_region /= scale
+    # the P2 value's own discretisation error: the same rule on every other line (line_halves.py)
+    block_lines = {i for i, g in enumerate(groups) if raster is not None and g.name in raster[1]}
+    point_region = from_block & box.contains(az, el) if raster is not None else None
+    halves = line_halves([json.loads(g.attrs["sweep"]) for g in groups], block_lines)
+    by_half = None if halves is None else [_half_values(x, b, s, k, h, point_region) for h in halves]
+    halved = None if by_half is None else {
+        side: (by_half[0][side], by_half[1][side]) for side in sphere.SIDES
+        if by_half[0].get(side) is not None and by_half[1].get(side) is not None}
     # Sigma and the gain ratios scale every point alike: both go into the reference term
     rel_scale = float(np.hypot(cal.reference.sigma_rel_uncertainty, cal.gain_rel_uncertainty(samples)))
     return sphere.integrate_incidence(inc, rel_sigma_reference_beam=rel_scale, rel_sigma_lamp_reference=rel_lamp,
-                                      raster_region=region, sigma_raster_region=sigma_region)
+                                      raster_region=region, sigma_raster_region=sigma_region, halves=halved)
+
+
+def _half_values(x, b, s, sweep_index, half, point_region) -> dict:
+    """{side: value} of the points of the sweeps in `half` alone, merged and integrated
+    as the whole incidence is (reduce_incidence), the peak block's points excepted from
+    the P2 correction as there."""
+    m = np.isin(sweep_index, np.fromiter(half, dtype=int))
+    merged = sphere.merge_directions(x[m], b[m], s[m])
+    theta, phi = theta_phi_deg(merged.vectors)
+    region = None
+    if point_region is not None:
+        region = np.zeros(len(merged.values), dtype=bool)
+        np.logical_or.at(region, merged.inverse, point_region[m])
+    inc = IncidenceBRTF(0.0, 0.0, theta, phi, merged.values, merged.sigmas)
+    return sphere.incidence_values(inc, raster_region=region)
 
 
 GRID_THETA_DEG = np.arange(0.0, 180.0 + 1e-9, 1.0)

@@ -46,6 +46,7 @@ from ..reduced import IncidenceBRTF, TauBudget
 from .checks import as_nonnegative_scalar
 from .directions import REFLECTION, SIDES, TRANSMISSION, DEFAULT_EQUATOR_TOL_RAD
 from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere
+from .triangulation import DegenerateDirectionsError
 from .merge import DEFAULT_MERGE_TOL_RAD
 from .missing_band import MissingBand, estimate_missing_band
 from .quadratic import quadratic_correction, quadratic_correction_weights
@@ -69,20 +70,36 @@ class HemisphereIntegral:
     hemisphere: Hemisphere
 
 
-def hemisphere_value(hemi: Hemisphere) -> float:
-    """tau_dh's (or rho_dh's) value alone -- trapezoid, its P2 correction and the
-    missing-band estimate, no peak block -- without the Voronoi half of the budget, which
-    costs most of integrate_hemisphere's time: the same number as its budget.value."""
+def hemisphere_value(hemi: Hemisphere, raster_region=None) -> float:
+    """tau_dh's (or rho_dh's) value alone -- trapezoid, its P2 correction (outside
+    raster_region, (M,) bool per merged point, as in integrate_hemisphere) and the
+    missing-band estimate -- without the Voronoi half of the budget, which costs most of
+    integrate_hemisphere's time: the same number as its budget.value."""
     tri = hemi.require_triangulation()
     f = hemi.merged.values
     w_trap = trapezoid_cos_weights_sr(tri)
     band = estimate_missing_band(tri, f, float(w_trap.sum()))
-    return float(w_trap @ f) + float(quadratic_correction_weights(tri) @ f) + band.estimate
+    return float(w_trap @ f) + float(quadratic_correction_weights(tri, exclude=raster_region) @ f) + band.estimate
+
+
+# The P2 rule's error falls at least as h^3 (its interpolant's error; its gradients come
+# from the data to O(h^2)), so the value from every other line (twice the spacing) is off
+# by at least 2^3 times as much: |Q(2h) - Q(h)| / (2^3 - 1) bounds Q(h)'s own error.  On
+# the simulated rig's aerogel (refine) the two halves differ from the whole by 2.6e-4 and
+# 4.4e-4 while the whole is within ~2e-5 of the truth (an order of ~4): the bound is ~2x
+# conservative there.
+HALVING_ORDER = 3
+
+
+def halving_sigma(value: float, halves) -> float:
+    """The discretisation sigma of `value` from the values of the same rule on the two
+    halves of its lines (every other line each): max |half - value| / (2^p - 1)."""
+    return max(abs(float(h) - value) for h in halves) / (2.0**HALVING_ORDER - 1.0)
 
 
 def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 0.0,
                          rel_sigma_lamp_reference: float = 0.0, raster_region=None,
-                         sigma_raster_region: float = 0.0) -> HemisphereIntegral:
+                         sigma_raster_region: float = 0.0, halves=None) -> HemisphereIntegral:
     """tau_dh (transmission) or rho_dh (reflection) of a prepared hemisphere, with its budget.
 
     rel_sigma_reference_beam, rel_sigma_lamp_reference: relative one-sigma of the
@@ -90,6 +107,11 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     raster_region: (M,) bool per merged point, the points of an evenly spaced raster
     (the peak block) whose discretisation error is sigma_raster_region (absolute, from
     the raster's own halves) instead of |quadratic - trapezoid|; the two add in quadrature.
+    halves: the values (hemisphere_value, same raster_region) of the same hemisphere from
+    each half of the incidence's lines (every other line, the reduction's line_halves):
+    the discretisation sigma outside the raster is then halving_sigma, the P2 value's own
+    error, instead of |quadratic - trapezoid|, the size of the correction made (a bound,
+    ~4x the error on the simulated aerogel).
     """
     r_sig = as_nonnegative_scalar(rel_sigma_reference_beam, "rel_sigma_reference_beam")
     r_r0 = as_nonnegative_scalar(rel_sigma_lamp_reference, "rel_sigma_lamp_reference")
@@ -104,15 +126,19 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     value_vor = float(w_vor @ f)
     w_corr = quadratic_correction_weights(tri, exclude=raster_region)
     correction = float(w_corr @ f)
-    sigma_disc = abs(correction)
+    measured_sr = float(w_trap.sum())
+    band = estimate_missing_band(tri, f, measured_sr)
+    value = value_trap + correction + band.estimate
+    if halves is not None:
+        halves = tuple(float(h) for h in halves)
+        if len(halves) != 2 or not all(np.isfinite(halves)):
+            raise ValueError(f"halves is {halves}, expected two finite values (one per half of the lines)")
+    sigma_disc = abs(correction) if halves is None else halving_sigma(value, halves)
     if raster_region is not None:
         value_quad = value_trap + quadratic_correction(tri, f)    # the rule over the whole region, as reported
         sigma_disc = float(np.hypot(sigma_disc, as_nonnegative_scalar(sigma_raster_region, "sigma_raster_region")))
     else:
         value_quad = value_trap + correction
-    measured_sr = float(w_trap.sum())
-    band = estimate_missing_band(tri, f, measured_sr)
-    value = value_trap + correction + band.estimate
     sigma_stat = float(np.sqrt(np.sum(((w_trap + w_corr + band.weights_sr) * sig) ** 2)))
     sigma_stat_vor = float(np.sqrt(np.sum((w_vor * sig) ** 2)))
     corners = tri.vertices[tri.triangles]                      # (M, 3 corners, 3)
@@ -128,6 +154,8 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
         value_quadratic=value_quad,
         missing_estimate=band.estimate,
         coverage=min(measured_sr / np.pi, 1.0),
+        value_half_a=None if halves is None else halves[0],
+        value_half_b=None if halves is None else halves[1],
     )
     return HemisphereIntegral(
         budget=budget, side=hemi.side, n_points=len(hemi.source_index),
@@ -171,12 +199,16 @@ def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float =
                         rel_sigma_lamp_reference: float = 0.0, sides=SIDES,
                         merge_tol_rad: float = DEFAULT_MERGE_TOL_RAD,
                         equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD,
-                        raster_region=None, sigma_raster_region: float = 0.0) -> IncidenceBRTF:
+                        raster_region=None, sigma_raster_region: float = 0.0,
+                        halves: dict | None = None) -> IncidenceBRTF:
     """A copy of `inc` with tau and rho (TauBudget) and solid_angle_sr filled.
 
     raster_region: (N,) bool per point of `inc`, an evenly spaced raster with its own
     discretisation sigma_raster_region (absolute, in tau) -- see integrate_hemisphere; it
     goes to the hemisphere that holds the raster's points.
+    halves: {side: (value from one half of the lines, from the other)} (incidence_values
+    of each half): the side's discretisation sigma is then the P2 value's own error by
+    halving (integrate_hemisphere); a side missing or None keeps |quadratic - trapezoid|.
 
     A side in `sides` with no measured point gets None; a side not in `sides` keeps
     what `inc` had.  solid_angle_sr is each point's Voronoi cell in its hemisphere
@@ -196,20 +228,44 @@ def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float =
         except EmptyHemisphereError:
             out["tau" if side == TRANSMISSION else "rho"] = None
             continue
-        region, sigma_region = None, 0.0
-        if raster_region is not None:
-            flags = np.asarray(raster_region, dtype=bool)
-            if flags.shape != (len(inc.brtf),):
-                raise ValueError(f"raster_region has shape {flags.shape}, expected ({len(inc.brtf)},)")
-            region = np.zeros(len(hemi.merged.values), dtype=bool)
-            np.logical_or.at(region, hemi.merged.inverse, flags[hemi.source_index])
-            sigma_region = sigma_raster_region if region.any() else 0.0
+        region = _merged_region(hemi, raster_region, len(inc.brtf))
+        sigma_region = sigma_raster_region if region is not None and region.any() else 0.0
         res = integrate_hemisphere(hemi, rel_sigma_reference_beam=rel_sigma_reference_beam,
                                    rel_sigma_lamp_reference=rel_sigma_lamp_reference,
-                                   raster_region=region, sigma_raster_region=sigma_region)
+                                   raster_region=region, sigma_raster_region=sigma_region,
+                                   halves=(halves or {}).get(side))
         out["tau" if side == TRANSMISSION else "rho"] = res.budget
         psi = voronoi_solid_angles_sr(hemi.require_triangulation(), "hemisphere")
         share = psi / hemi.merged.counts
         np.add.at(cells, hemi.source_index, share[hemi.merged.inverse])
         have_cells = True
     return dataclasses.replace(inc, solid_angle_sr=cells if have_cells else inc.solid_angle_sr, **out)
+
+
+def _merged_region(hemi: Hemisphere, raster_region, n_points: int):
+    """(M,) bool per merged point of `hemi` from (N,) flags per point of the incidence."""
+    if raster_region is None:
+        return None
+    flags = np.asarray(raster_region, dtype=bool)
+    if flags.shape != (n_points,):
+        raise ValueError(f"raster_region has shape {flags.shape}, expected ({n_points},)")
+    region = np.zeros(len(hemi.merged.values), dtype=bool)
+    np.logical_or.at(region, hemi.merged.inverse, flags[hemi.source_index])
+    return region
+
+
+def incidence_values(inc: IncidenceBRTF, *, raster_region=None, sides=SIDES,
+                     merge_tol_rad: float = DEFAULT_MERGE_TOL_RAD,
+                     equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD) -> dict:
+    """{side: the value integrate_incidence would give (hemisphere_value), or None where
+    the side has no points or they span no area}: the cheap half of the budget, for the
+    values of a subset of the lines (the halving estimate of the discretisation)."""
+    out = {}
+    for side in sides:
+        try:
+            hemi = prepare_hemisphere(inc.theta_out_deg, inc.phi_out_deg, inc.brtf, inc.sigma, side,
+                                      merge_tol_rad=merge_tol_rad, equator_tol_rad=equator_tol_rad)
+            out[side] = hemisphere_value(hemi, _merged_region(hemi, raster_region, len(inc.brtf)))
+        except (EmptyHemisphereError, DegenerateDirectionsError):
+            out[side] = None
+    return out

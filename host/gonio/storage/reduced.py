@@ -36,7 +36,8 @@ def _budget(t: TauBudget | None, where: str) -> str:
         return "null"
     d = dataclasses.asdict(t)
     for k, v in d.items():
-        _finite(f"{where}: {k}", [v])
+        if v is not None or not k.startswith("value_half_"):   # the halves are None where not halved
+            _finite(f"{where}: {k}", [v])
     return json.dumps(d, allow_nan=False)
 
 
