@@ -2,10 +2,11 @@
 value of the whole is.
 
 tau_dh's value is the trapezoid rule corrected by the quadratic (P2) rule's estimate of
-its error (sphere/integrate.py); what is left is the P2 rule's own error, which falls at
-least as h^3 with the spacing h between lines.  The same rule on every other line (h
-doubled) is off by at least 2^3 times as much, so the spread of the two halves' values
-about the whole's bounds the whole's error (sphere.halving_sigma).  Before this the
+its error (sphere/integrate.py); what is left is the P2 rule's own error, which falls as
+h^2 with the spacing h between lines on the rig's patterns.  The same rule on every
+other line (h doubled) is off by ~2^2 times as much, so the spread of the two halves'
+values about the whole's estimates the whole's error (sphere.halving_sigma, which says
+why h^2).  Before this the
 budget kept |Q - T|, the size of the correction made, as its discretisation sigma: a
 bound ~4x the error on the simulated aerogel (coverage 100 %, pull rms 0.22).
 

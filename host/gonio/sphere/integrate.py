@@ -82,13 +82,13 @@ def hemisphere_value(hemi: Hemisphere, raster_region=None) -> float:
     return float(w_trap @ f) + float(quadratic_correction_weights(tri, exclude=raster_region) @ f) + band.estimate
 
 
-# The P2 rule's error falls at least as h^3 (its interpolant's error; its gradients come
-# from the data to O(h^2)), so the value from every other line (twice the spacing) is off
-# by at least 2^3 times as much: |Q(2h) - Q(h)| / (2^3 - 1) bounds Q(h)'s own error.  On
-# the simulated rig's aerogel (refine) the two halves differ from the whole by 2.6e-4 and
-# 4.4e-4 while the whole is within ~2e-5 of the truth (an order of ~4): the bound is ~2x
-# conservative there.
-HALVING_ORDER = 3
+# The P2 rule's error falls as h^2 on the rig's line patterns (its gradients come from
+# the data, to O(h) across anisotropic triangles: cos^n lobes on meridian lines 10, 6, 3,
+# 1.5 deg apart give errors -1.8e-4, -5.8e-5, -1.3e-5, -3.7e-6 for n = 1), so the value
+# from every other line (twice the spacing) is off by ~2^2 times as much and
+# |Q(2h) - Q(h)| / (2^2 - 1) estimates Q(h)'s own error: 0.9..3x the actual error on
+# those lobes (tests/host/test_line_halves.py).  Assuming h^3 (/7) understated it 2-3x.
+HALVING_ORDER = 2
 
 
 def halving_sigma(value: float, halves) -> float:
