@@ -68,7 +68,8 @@ def line_halves(sweeps: list[dict], in_both=frozenset()) -> tuple[frozenset, fro
         members = [(k, v) for k, v in members if v is not None]
         if not members:
             continue
-        angle = _unwrapped(np.array([v for _, v in members])) if axis == 3 else np.array([v for _, v in members])
+        fixed = np.array([v for _, v in members])
+        angle = _unwrapped(fixed) if axis == 4 else fixed      # elevation sweeps hold an azimuth
         levels = np.unique(np.round(angle / SAME_LINE_DEG) * SAME_LINE_DEG)
         line_of = np.searchsorted(levels, np.round(angle / SAME_LINE_DEG) * SAME_LINE_DEG)
         n = len(levels)
