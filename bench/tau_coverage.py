@@ -118,6 +118,33 @@ def raw_path(raw_dir, sample: str, seed: int):
     return None if raw_dir is None else str(pathlib.Path(raw_dir) / f"{sample}-{seed:03d}.h5")
 
 
+def true_incidence(path, sample: str, seed: int) -> dict:
+    """What the simulator knows and the host cannot: the lamp states (arc-jump epochs)
+    during the incidence's sweeps, the true incidence the first of them gives (an arc
+    jump tilts the beam, lamp.py), and the truth there.  A diagnosis of the budget, not
+    part of it: the beam centre the host sees is that tilt plus the parallax of the
+    beam's lateral shift (0.3 mm per jump at 1 m: 0.017 deg), which one detector
+    distance cannot tell apart.  The coverage runs are at theta_in 0 with the sample
+    axes at zero and the simulator's default lamp, where the sample frame's x and y are
+    the beam's cross-section axes (lab Y, Z) and the tilt (o_Y, o_Z) rad puts the
+    source at theta atan |o|, phi atan2(o_Z, o_Y)."""
+    import math
+    from gonio.storage.raw import RawRun
+    from gonio_sim import truth
+    from gonio_sim.lamp import Lamp
+    with RawRun(path) as run:
+        group = run.incidences()[0]
+        if float(run.f[group].attrs["theta_in_deg"]) != 0.0:
+            raise ValueError(f"{path}: true_incidence is written for theta_in 0 (the coverage configuration)")
+        times = [json.loads(g.attrs["rig_time_s"]) for g in run.sweeps(group)]
+    lamp = Lamp(seed)
+    first, last = lamp.epoch(int(min(t[0] for t in times) * 1e6)), lamp.epoch(int(max(t[1] for t in times) * 1e6))
+    o = lamp.state(first).source_offset_rad
+    theta, phi = math.degrees(math.atan(math.hypot(*o))), math.degrees(math.atan2(o[1], o[0])) % 360.0
+    return {"lamp_states": last - first + 1, "theta_in_deg": theta, "phi_in_deg": phi,
+            "truth": truth.tau_dh(sample, theta, phi)}
+
+
 def one_run(job) -> dict:
     sample, seed, plan, raw_dir, from_raw, measure_only = job
     from simrun import measure_and_reduce, reduce_and_score
@@ -128,7 +155,8 @@ def one_run(job) -> dict:
     try:
         path = raw_path(raw_dir, sample, seed)
         if from_raw:
-            return reduce_and_score(path, json.loads(pathlib.Path(path + ".json").read_text()))
+            r = reduce_and_score(path, json.loads(pathlib.Path(path + ".json").read_text()))
+            return r | {"true_incidence": true_incidence(path, sample, seed)}
         if path is not None:
             side = pathlib.Path(path + ".json")
             if side.exists():           # kept by an earlier, interrupted --keep-raw run
@@ -163,10 +191,29 @@ def summarise(runs) -> dict:
         "sigma_median": float(np.median(sig)),
         "term_median": {k: float(np.median(v)) for k, v in terms.items()},
         "dominant_term_runs": dominant,
+        **_at_true_incidence(ok),
         "points_median": int(np.median([r["points"] for r in ok])),
         "rig_s_median": float(np.median([r["rig_s"] for r in ok])),
         "wall_s_median": float(np.median([r["measure_wall_s"] + r["reduce_wall_s"] for r in ok])),
     }
+
+
+def _at_true_incidence(ok) -> dict:
+    """Coverage against the truth at the incidence the lamp's tilt gave (true_incidence),
+    for all runs and for those measured in one lamp state; {} where not known."""
+    known = [r for r in ok if r.get("true_incidence")]
+    if len(known) < len(ok):
+        return {}
+    def covered(rs, truth_of):
+        return int(sum(abs(r["tau"] - truth_of(r)) <= 2 * r["sigma"] for r in rs))
+    one = [r for r in known if r["true_incidence"]["lamp_states"] == 1]
+    at_true = lambda r: r["true_incidence"]["truth"]  # noqa: E731
+    return {"at_true_incidence": {
+        "coverage_2sigma": covered(known, at_true) / len(known),
+        "one_lamp_state_runs": len(one),
+        "one_lamp_state_covered_nominal": covered(one, lambda r: r["truth"]),
+        "one_lamp_state_covered_true": covered(one, at_true),
+        "tilt_deg_median": float(np.median([r["true_incidence"]["theta_in_deg"] for r in known]))}}
 
 
 def plot(by_sample, summary, path) -> None:
@@ -254,7 +301,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rediagnose", action="store_true",
                     help="only replace the cause in bench/results/coverage.json by this script's DIAGNOSIS "
                          "(written after looking at runs already made) and summarise its runs again; the runs, "
-                         "date and commit are kept")
+                         "date and commit are kept (with --from-raw DIR: also the simulator's true incidence of "
+                         "runs that lack it, from their raw files)")
     args = ap.parse_args(argv)
     if args.rediagnose:
         path = RESULTS / "coverage.json"
@@ -263,6 +311,12 @@ def main(argv=None) -> int:
             raise SystemExit(f"--rediagnose: {path} is plan {old['plan']!r}, quick {old['quick']}; "
                              f"DIAGNOSIS is about the full refine study")
         old["cause"] = DIAGNOSIS
+        if args.from_raw:       # the simulator's true incidence of runs reduced before it was recorded
+            for sample, runs in old["runs"].items():
+                for r in runs:
+                    if "failed" not in r and not r.get("true_incidence"):
+                        r["true_incidence"] = true_incidence(raw_path(args.from_raw, sample, r["seed"]), sample,
+                                                             r["seed"])
         old["summary"] = {k: summarise(v) for k, v in old["runs"].items()}   # figures from the same runs
         path.write_text(json.dumps(old, indent=2, allow_nan=False) + "\n")
         print(f"rewrote the cause in {path}")

@@ -14,8 +14,10 @@ quadratic (P2) rule through the same values estimates it (quadratic.py), outside
 evenly rastered region (the peak block) whose trapezoid rule is left as it is.  On the
 simulated rig's aerogel (refine, 50 seeds) the corrected value's error is 4.7 times
 smaller than the trapezoid's (rms 9.3e-5 against 4.4e-4, which was -|Q - T| every
-time); the correction is kept as the discretisation sigma, a bound rather than a
-calibrated sigma (the P2 rule's own error is not estimated).  The budget
+time).  The corrected value's own error comes from the same rule on every other line
+when the caller has lines (the reduction: reduce/line_halves.py, halving_sigma); without
+them the size of the correction, |Q - T|, stands in: a bound, ~4x the error on the
+simulated aerogel.  The budget
 (gonio.reduced.TauBudget, one sigma, absolute):
 
 * sigma_statistical: sqrt(sum (w_i sigma_i)^2) with w_i the weights of the linear
@@ -25,10 +27,12 @@ calibrated sigma (the P2 rule's own error is not estimated).  The budget
 * sigma_reference: |value| * sqrt(r_Sigma^2 + r_R0^2), the relative sigmas of the
   reference-beam integral Sigma and the lamp reference R0 given by the caller; they
   scale every point alike (fully correlated), so they do not average down.
-* sigma_discretisation: |quadratic - trapezoid|, the quadratic (P2) rule through the
-  same vertex values with gradients estimated from the data (quadratic.py): the
-  curvature the trapezoid rule ignores, taken as the uncertainty of the correction made
-  with it (in the peak block's raster: the raster's own halves instead).  (|Voronoi - trapezoid| is O(h) on sweep
+* sigma_discretisation: given the values from each half of the lines (halves),
+  max |half - value| / (2^2 - 1), the P2 value's own error (halving_sigma); else
+  |quadratic - trapezoid|, the quadratic (P2) rule through the same vertex values with
+  gradients estimated from the data (quadratic.py): the curvature the trapezoid rule
+  ignores, the size of the correction made with it (in the peak block's raster: the
+  raster's own halves instead, added in quadrature).  (|Voronoi - trapezoid| is O(h) on sweep
   patterns and misjudges the trapezoid's O(h^2) error by orders of magnitude either
   way; the Voronoi value is still reported.)
 * sigma_missing: model uncertainty of the unmeasured part.
