@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-COMMANDS = ["status", "home", "plan", "measure", "reduce", "integrate", "fit", "export", "plot"]
+COMMANDS = ["status", "home", "plan", "measure", "reduce", "lamp-stability", "integrate", "fit", "export", "plot"]
 
 
 def gonio(*args):

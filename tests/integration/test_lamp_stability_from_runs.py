@@ -1,0 +1,64 @@
+"""`gonio lamp-stability RAW...` end to end on raw files of the simulated rig: it reads
+each file's opening and closing reference rasters, counts the runs whose rasters
+disagree (an arc jump came between them: the simulator's lamp says which), leaves out
+a file it cannot read and says why, and writes constants `gonio reduce` accepts.  (The
+command's helpers were lost once in an edit, and nothing noticed: this is the test
+that would have.)"""
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "hard_cases"))
+from rigrun import SweepsThroughBeam, measure_run  # noqa: E402
+
+from gonio.reduce.lamp_stability import LampStability, raster_pair  # noqa: E402
+from gonio_sim.lamp import Lamp  # noqa: E402
+
+
+def _epochs_of_the_rasters(path, seed, interval_s):
+    lamp = Lamp(seed, jump_interval_s=interval_s)
+    with h5py.File(path) as f:
+        ref = f["reference"]
+        times = {json.loads(ref[n].attrs["sweep"])["tag"].split(":")[0]: int(ref[n]["time_us"][0])
+                 for n in ref if n.startswith("sweep_")}
+    return lamp.epoch(times["raster"]), lamp.epoch(times["closing"])
+
+
+def test_the_jump_rate_and_change_come_from_the_runs_whose_rasters_disagree(tmp_path):
+    plan = SweepsThroughBeam(3.0, 20.0, azimuths_deg=(178.0, 180.0, 182.0))   # three lines: an area to reduce
+    steady = measure_run(tmp_path / "steady.h5", "clear", 0.0, plan, seed=4, arc_jump_interval_s=1e7)
+    jumpy = measure_run(tmp_path / "jumpy.h5", "clear", 0.0, plan, seed=4, arc_jump_interval_s=5.0)
+    o, c = _epochs_of_the_rasters(steady, 4, 1e7)
+    assert o == c                                     # the simulator's lamp: no jump between the rasters
+    o, c = _epochs_of_the_rasters(jumpy, 4, 5.0)
+    assert c > o                                      # several
+    p_steady, p_jumpy = raster_pair(steady), raster_pair(jumpy)
+    assert p_steady.span_s > 0 and abs(p_steady.change) < 3e-6
+    assert abs(p_jumpy.change) > 1e-5
+
+    files = []
+    for k in range(5):
+        for name, src in (("steady", steady), ("jumpy", jumpy)):
+            files.append(tmp_path / f"{name}-{k}.h5")
+            shutil.copy(src, files[-1])
+    (tmp_path / "broken.h5").write_bytes(b"not an HDF5 file")
+    out = tmp_path / "lamp.json"
+    r = subprocess.run([sys.executable, "-m", "gonio.cli", "lamp-stability", *map(str, files),
+                        str(tmp_path / "broken.h5"), "-o", str(out), "--json"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    report = json.loads(r.stdout)
+    assert list(report["skipped"]) == [str(tmp_path / "broken.h5")]
+    st = LampStability.load(out)
+    assert (st.runs, st.runs_with_jump) == (10, 5)
+    assert st.jump_rate_per_s > 0 and abs(st.change_rms_rel - abs(p_jumpy.change)) < 0.5 * abs(p_jumpy.change)
+
+    reduced = subprocess.run([sys.executable, "-m", "gonio.cli", "reduce", str(jumpy), "-o",
+                              str(tmp_path / "jumpy-reduced.h5"), "--lamp-stability", str(out), "--json"],
+                             capture_output=True, text=True, timeout=600)
+    assert reduced.returncode == 0, reduced.stdout + reduced.stderr
+    assert json.loads(reduced.stdout)["calibration"]["lamp_stability"]["runs"] == 10
