@@ -31,12 +31,13 @@ class TauBudget:
     coverage: float = 1.0        # fraction of the hemisphere's projected solid angle measured
     value_half_a: float | None = None  # the same rule on every other line (one half, then the other):
     value_half_b: float | None = None  # their spread gives sigma_discretisation (None: not halved)
+    sigma_pointing: float | None = None  # |d tau / d theta_in| x the lamp's pointing (None: no neighbouring incidence)
 
     @property
     def sigma(self) -> float:
         """Total one-sigma uncertainty (components added in quadrature)."""
         return float(np.sqrt(self.sigma_statistical**2 + self.sigma_reference**2 +
-                             self.sigma_discretisation**2 + self.sigma_missing**2))
+                             self.sigma_discretisation**2 + self.sigma_missing**2 + (self.sigma_pointing or 0.0)**2))
 
 
 @dataclasses.dataclass

@@ -12,18 +12,32 @@ from gonio.reduce.line_halves import line_halves
 from gonio.reduced import IncidenceBRTF
 
 
-def _elevation_sweep(azimuth_deg):
-    return {"axis": 4, "fixed_deg": [[1, 0.0], [2, 0.0], [3, azimuth_deg]]}
+def _elevation_sweep(azimuth_deg, start=-86.0, end=86.0):
+    return {"axis": 4, "start_deg": start, "end_deg": end, "fixed_deg": [[1, 0.0], [2, 0.0], [3, azimuth_deg]]}
 
 
-def _azimuth_sweep(elevation_deg):
-    return {"axis": 3, "fixed_deg": [[1, 0.0], [2, 0.0], [4, elevation_deg]]}
+def _azimuth_sweep(elevation_deg, start=90.5, end=180.0):
+    return {"axis": 3, "start_deg": start, "end_deg": end, "fixed_deg": [[1, 0.0], [2, 0.0], [4, elevation_deg]]}
 
 
 def test_alternate_lines_go_to_alternate_halves_and_the_outermost_to_both():
     sweeps = [_elevation_sweep(a) for a in (100.0, 110.0, 120.0, 130.0, 140.0)]
     a, b = line_halves(sweeps)
     assert a == {0, 2, 4} and b == {0, 1, 3, 4}
+
+
+def test_a_line_leaves_a_half_only_where_its_neighbours_span_it():
+    # refinement strips (+-30 deg) at 110 and 130 around a full line at 120: taking the
+    # full line out of a half would open a hole beyond the strips' ends, so it stays in
+    # both; the strips, whose neighbours span them, alternate; a line whose neighbour
+    # falls short by less than 10 % of its extent still leaves
+    sweeps = [_elevation_sweep(100.0), _elevation_sweep(110.0, -30.0, 30.0), _elevation_sweep(120.0),
+              _elevation_sweep(130.0, 30.0, -30.0), _elevation_sweep(140.0)]
+    a, b = line_halves(sweeps)
+    assert {0, 2, 4} <= a and {0, 2, 4} <= b
+    assert (1 in a) != (1 in b) and (3 in a) != (3 in b)
+    a, b = line_halves([_elevation_sweep(100.0, -80.0, 80.0), _elevation_sweep(110.0), _elevation_sweep(120.0)])
+    assert (1 in a) != (1 in b)                       # 160 of its 172 deg spanned on the short side
 
 
 def test_a_line_swept_twice_is_one_line_and_the_order_is_by_angle_not_by_time():

@@ -58,9 +58,10 @@ class LampStability:
     runs: int = 0               # how many runs (opening and closing raster) it came from
     runs_with_jump: int = 0
     source: str = ""
+    pointing_rms_deg: float = 0.0   # how far the beam's direction wanders: rms of the runs' beam centres (pointing.py)
 
     def __post_init__(self):
-        for name in ("jump_rate_per_s", "change_rms_rel"):
+        for name in ("jump_rate_per_s", "change_rms_rel", "pointing_rms_deg"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"lamp stability: {name} = {v!r}, expected a finite number >= 0")
@@ -87,7 +88,8 @@ class LampStability:
             raise ValueError(f"lamp stability{' ' + source if source else ''}: missing {sorted(missing)}; "
                              f"expected jump_rate_per_s and change_rms_rel (as `gonio lamp-stability` writes)")
         return cls(float(d["jump_rate_per_s"]), float(d["change_rms_rel"]), int(d.get("runs", 0)),
-                   int(d.get("runs_with_jump", 0)), str(d.get("source", source)))
+                   int(d.get("runs_with_jump", 0)), str(d.get("source", source)),
+                   float(d.get("pointing_rms_deg", 0.0)))
 
     @classmethod
     def load(cls, path) -> "LampStability":
@@ -155,6 +157,7 @@ class RasterPair:
     span_s: float
     change: float
     sigma_change: float
+    center_deg: tuple = (float("nan"), float("nan"))   # the opening raster's beam centre (azimuth, elevation)
 
 
 def raster_pair(path) -> RasterPair | None:
@@ -166,7 +169,8 @@ def raster_pair(path) -> RasterPair | None:
     if not cal.has_closing_reference:
         return None
     t0, t1 = cal.reference_times_s
-    return RasterPair(str(path), t1 - t0, cal.lamp_change, cal.lamp_change_sigma)
+    return RasterPair(str(path), t1 - t0, cal.lamp_change, cal.lamp_change_sigma,
+                      (cal.reference.center_azimuth_deg, cal.reference.center_elevation_deg))
 
 
 def from_raw_files(paths, jobs: int = 1, progress=None) -> tuple[LampStability, list[RasterPair], dict]:
@@ -200,4 +204,19 @@ def from_raw_files(paths, jobs: int = 1, progress=None) -> tuple[LampStability, 
                 take(p, e)
     st = estimate([q.span_s for q in pairs], [q.change for q in pairs], [q.sigma_change for q in pairs],
                   source=f"{len(pairs)} raw files")
+    st = dataclasses.replace(st, pointing_rms_deg=pointing_rms_deg([q.center_deg for q in pairs]))
     return st, pairs, skipped
+
+
+def pointing_rms_deg(centers_deg) -> float:
+    """How far the beam's direction wanders over a rig's runs: the rms, over both axes,
+    of the opening rasters' beam centres about their median.  The runs must share one
+    alignment of the detector (its zero is in every centre).  The centre moves with the
+    beam's tilt and with the parallax of its lateral shift (0.3 mm at 1 m is 0.017 deg),
+    which one detector distance cannot tell apart, so as the spread of the incidence's
+    tilt it is an upper bound (pointing.py)."""
+    c = np.asarray(centers_deg, dtype=float)
+    if c.ndim != 2 or c.shape[1] != 2 or not np.all(np.isfinite(c)):
+        raise ValueError(f"pointing: beam centres of shape {c.shape}, expected finite (runs, 2) (azimuth, elevation)")
+    d = c - np.median(c, axis=0)
+    return float(np.sqrt(np.mean(d * d)))

@@ -16,9 +16,10 @@ angle (a line swept again, a serpentine's return) are one line.  Alternate lines
 alternate halves, so a region refined to spacing h gets 2h in each half and a coarse
 region twice its own spacing; the two outermost lines of each axis go into both halves,
 so that a half covers the same region as the whole (a half that lost the hemisphere's
-edge would differ by the band it lost, not by its spacing).  A refinement strip
-shorter than the lines beside it leaves each half a wider gap where it ends: the
-estimate is conservative there.  The peak block's raster (scan/peak_block.py) has its
+edge would differ by the band it lost, not by its spacing), and so does a line whose
+neighbours do not span 90 % of it: a full line between two refinement strips, whose
+removal would open a hole beyond the strips' ends (on the simulated lamella that hole,
+not the spacing, made the halves differ by 1.7e-3 where the value was right to 1e-4).  The peak block's raster (scan/peak_block.py) has its
 own halves (reference.raster_integral): its lines go into both.
 """
 from __future__ import annotations
@@ -29,6 +30,9 @@ import numpy as np
 SAME_LINE_DEG = 1e-6
 # an axis with fewer lines than this is left whole in both halves (nothing to alternate)
 MIN_LINES = 3
+# a line leaves a half only where the lines beside it span this share of its extent:
+# else the half would lose the line's ends, which its neighbours never measured
+COVERED_SHARE = 0.9
 
 
 def _fixed_angle(sweep: dict) -> float | None:
@@ -73,8 +77,17 @@ def line_halves(sweeps: list[dict], in_both=frozenset()) -> tuple[frozenset, fro
         levels = np.unique(np.round(angle / SAME_LINE_DEG) * SAME_LINE_DEG)
         line_of = np.searchsorted(levels, np.round(angle / SAME_LINE_DEG) * SAME_LINE_DEG)
         n = len(levels)
+        lo, hi = np.full(n, np.inf), np.full(n, -np.inf)
         for (k, _), line in zip(members, line_of):
-            if n < MIN_LINES or line == 0 or line == n - 1:
+            s0, s1 = sorted((float(sweeps[k]["start_deg"]), float(sweeps[k]["end_deg"])))
+            lo[line], hi[line] = min(lo[line], s0), max(hi[line], s1)
+
+        def covered(i, j):      # line j spans (nearly) all of line i's extent
+            return max(0.0, min(hi[i], hi[j]) - max(lo[i], lo[j])) >= COVERED_SHARE * (hi[i] - lo[i])
+
+        for (k, _), line in zip(members, line_of):
+            if (n < MIN_LINES or line == 0 or line == n - 1
+                    or not (covered(line, line - 1) and covered(line, line + 1))):
                 a.add(k)
                 b.add(k)
             else:

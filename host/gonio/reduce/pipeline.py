@@ -21,6 +21,7 @@ from .lamp_stability import DEFAULT as DEFAULT_LAMP_STABILITY
 from .lamp_stability import LampStability, rasters_agree
 from .line_halves import line_halves
 from .noise import proportional_noise
+from .pointing import with_pointing_terms
 from .reference import ReferenceBeam, raster_integral, reference_from_raster
 from .samples import SweepSamples, sweep_samples
 
@@ -327,6 +328,7 @@ def reduce_run(path, lamp_stability: LampStability | None = None) -> tuple[Reduc
             measured += _samples(run, group, cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)
         cal.proportional_noise, _ = proportional_noise(measured)
         incidences = [reduce_incidence(run, g, cal, cal.proportional_noise) for g in run.incidences()]
+        incidences = with_pointing_terms(incidences, cal.lamp_stability.pointing_rms_deg)
         meta = {k: run.attr(k) for k in ("sample_name", "operator_notes", "rig", "strategy", "eds_sha256")}
         meta["raw_file"] = str(path)
         return ReducedRun(str(run.attr("sample_name", "")), incidences, meta), cal

@@ -31,12 +31,16 @@ def _finite(name: str, values) -> None:
                          f"a reduced file carries finite numbers only")
 
 
+# None where not estimated: not halved, no neighbouring incidence
+OPTIONAL_BUDGET_FIELDS = ("value_half_a", "value_half_b", "sigma_pointing")
+
+
 def _budget(t: TauBudget | None, where: str) -> str:
     if t is None:
         return "null"
     d = dataclasses.asdict(t)
     for k, v in d.items():
-        if v is not None or not k.startswith("value_half_"):   # the halves are None where not halved
+        if v is not None or k not in OPTIONAL_BUDGET_FIELDS:
             _finite(f"{where}: {k}", [v])
     return json.dumps(d, allow_nan=False)
 
