@@ -31,6 +31,7 @@ class TauBudget:
     coverage: float = 1.0        # fraction of the hemisphere's projected solid angle measured
     value_half_a: float | None = None  # the same rule on every other line (one half, then the other):
     value_half_b: float | None = None  # their spread gives sigma_discretisation (None: not halved)
+    halving_reach: float | None = None  # how much of the trapezoid's error the halves saw (sphere.halving_reach)
     sigma_pointing: float | None = None  # |d tau / d theta_in| x the lamp's pointing (None: no neighbouring incidence)
 
     @property

@@ -87,8 +87,12 @@ def _meridian_lines(spacing_deg, step_deg=1.0):
     return azimuths, np.concatenate(t), np.concatenate(p), np.concatenate(k)
 
 
-def _value(t, p, f):
+def _pair(t, p, f):
     return sphere.incidence_values(IncidenceBRTF(0.0, 0.0, t, p, f, np.zeros_like(f)))["transmission"]
+
+
+def _value(t, p, f):
+    return sphere.incidence_values(IncidenceBRTF(0.0, 0.0, t, p, f, np.zeros_like(f)))["transmission"][0]
 
 
 @pytest.mark.parametrize("n_cos", [1, 2, 20])
@@ -97,12 +101,23 @@ def test_on_smooth_lobes_the_halving_sigma_is_the_size_of_the_p2_values_error(n_
     azimuths, t, p, k = _meridian_lines(spacing_deg)
     f = pat.cos_lobe(t, n_cos)                        # integrates to 1 over the hemisphere
     halves = line_halves([_elevation_sweep(a) for a in azimuths])
-    whole = _value(t, p, f)
-    halved = [_value(t[np.isin(k, list(h))], p[np.isin(k, list(h))], f[np.isin(k, list(h))]) for h in halves]
-    sigma = sphere.halving_sigma(whole, halved)
-    error = abs(whole - 1.0)
+    whole = _pair(t, p, f)
+    halved = [_pair(t[np.isin(k, list(h))], p[np.isin(k, list(h))], f[np.isin(k, list(h))]) for h in halves]
+    sigma = sphere.halving_sigma(whole[0], halved)
+    error = abs(whole[0] - 1.0)
     assert error > 1e-6                               # there is an error to estimate
     assert 0.6 * error <= sigma <= 4.0 * error, (sigma, error)
+    # the halves' trapezoid moves by ~3 |Q - T| where the lobe is resolved (reach ~1),
+    # so the budget uses their spread; on a cos^20 lobe at 3 deg the correction runs
+    # ahead of the trapezoid's error (reach 0.29) and the budget keeps |Q - T|, 7x the
+    # error: a bound either way
+    reach = sphere.halving_reach(whole[0], whole[1], halved)
+    if n_cos < 20 or spacing_deg > 3.0:
+        assert 0.8 <= reach <= 1.2, reach
+    inc = IncidenceBRTF(0.0, 0.0, t, p, f, np.zeros_like(f))
+    b = sphere.integrate_incidence(inc, sides=("transmission",), halves={"transmission": halved}).tau
+    assert b.halving_reach == pytest.approx(reach)
+    assert 0.6 * error <= b.sigma_discretisation <= 8.0 * error, (b.sigma_discretisation, error)
 
 
 def test_a_lambertian_has_no_discretisation_to_speak_of():
@@ -124,10 +139,21 @@ def test_the_budget_takes_the_halves_and_refuses_a_half_missing():
     plain = sphere.integrate_incidence(inc, sides=("transmission",)).tau
     assert plain.value_half_a is None and plain.sigma_discretisation == pytest.approx(
         abs(plain.value_quadratic - plain.value_trapezoid))
-    halved = sphere.integrate_incidence(inc, sides=("transmission",),
-                                    halves={"transmission": (plain.value + 3e-4, plain.value - 6e-4)}).tau
+    t = plain.value_trapezoid + plain.missing_estimate
+    q_t = plain.value - t
+    # halves whose trapezoid moved by the 3 |Q - T| the correction predicts: their spread counts
+    seen = ((plain.value + 3e-4, t + 3.0 * q_t), (plain.value - 6e-4, t - 2.0 * q_t))
+    halved = sphere.integrate_incidence(inc, sides=("transmission",), halves={"transmission": seen}).tau
     assert halved.value == plain.value
     assert halved.sigma_discretisation == pytest.approx(6e-4 / 3.0)
+    assert halved.halving_reach == pytest.approx(1.0)
     assert (halved.value_half_a, halved.value_half_b) == (plain.value + 3e-4, plain.value - 6e-4)
-    with pytest.raises(ValueError, match="two finite values"):
-        sphere.integrate_incidence(inc, sides=("transmission",), halves={"transmission": (plain.value, float("nan"))})
+    # halves that kept the curving lines in both: their trapezoid hardly moved, so their
+    # spread says nothing and |Q - T| stands
+    blind = ((plain.value + 1e-7, t + 0.1 * q_t), (plain.value, t))
+    b = sphere.integrate_incidence(inc, sides=("transmission",), halves={"transmission": blind}).tau
+    assert b.halving_reach == pytest.approx(0.1 / 3.0)
+    assert b.sigma_discretisation == pytest.approx(abs(q_t))
+    with pytest.raises(ValueError, match="two finite"):
+        sphere.integrate_incidence(inc, sides=("transmission",),
+                                   halves={"transmission": ((plain.value, t), (float("nan"), t))})

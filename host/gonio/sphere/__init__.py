@@ -25,7 +25,8 @@ from .directions import (REFLECTION, SIDES, TRANSMISSION, angles_deg_from_unit_v
                          to_hemisphere_frame, unit_vectors_from_angles_deg)
 from .grid import SphereGrid, resample_hemispheres, resample_to_grid
 from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere
-from .integrate import (HemisphereIntegral, halving_sigma, hemisphere_integral, hemisphere_value,
+from .integrate import (HemisphereIntegral, halving_reach, halving_sigma, hemisphere_integral, hemisphere_value,
+                        hemisphere_values,
                         incidence_values, integrate_hemisphere, integrate_incidence, rho_dh, tau_dh)
 from .interpolate import interpolate
 from .locate import locate_directions
@@ -40,7 +41,7 @@ __all__ = [
     "hemisphere_mask", "on_equator_mask", "polar_angle_rad", "to_hemisphere_frame",
     "unit_vectors_from_angles_deg", "SphereGrid", "resample_hemispheres", "resample_to_grid",
     "EmptyHemisphereError", "Hemisphere", "prepare_hemisphere", "HemisphereIntegral", "hemisphere_integral",
-    "hemisphere_value", "halving_sigma", "incidence_values", "integrate_hemisphere", "integrate_incidence",
+    "hemisphere_value", "hemisphere_values", "halving_reach", "halving_sigma", "incidence_values", "integrate_hemisphere", "integrate_incidence",
     "rho_dh", "tau_dh", "interpolate",
     "locate_directions", "MergedDirections", "merge_directions", "MissingBand",
     "estimate_missing_band", "trapezoid_cos_weights_sr", "DegenerateDirectionsError",

@@ -27,8 +27,10 @@ simulated aerogel.  The budget
 * sigma_reference: |value| * sqrt(r_Sigma^2 + r_R0^2), the relative sigmas of the
   reference-beam integral Sigma and the lamp reference R0 given by the caller; they
   scale every point alike (fully correlated), so they do not average down.
-* sigma_discretisation: given the values from each half of the lines (halves),
-  max |half - value| / (2^2 - 1), the P2 value's own error (halving_sigma); else
+* sigma_discretisation: given the values from each half of the lines (halves) and
+  if their trapezoid rules moved by at least half of what the correction predicts
+  (halving_reach), max |half - value| / (2^2 - 1), the P2 value's own error
+  (halving_sigma); else
   |quadratic - trapezoid|, the quadratic (P2) rule through the same vertex values with
   gradients estimated from the data (quadratic.py): the curvature the trapezoid rule
   ignores, the size of the correction made with it (in the peak block's raster: the
@@ -86,19 +88,52 @@ def hemisphere_value(hemi: Hemisphere, raster_region=None) -> float:
     return float(w_trap @ f) + float(quadratic_correction_weights(tri, exclude=raster_region) @ f) + band.estimate
 
 
+def hemisphere_values(hemi: Hemisphere, raster_region=None) -> tuple[float, float]:
+    """(hemisphere_value, the trapezoid rule plus the same missing-band estimate): a
+    half's two rules, for halving_sigma and its check."""
+    tri = hemi.require_triangulation()
+    f = hemi.merged.values
+    w_trap = trapezoid_cos_weights_sr(tri)
+    band = estimate_missing_band(tri, f, float(w_trap.sum()))
+    trapezoid = float(w_trap @ f) + band.estimate
+    return trapezoid + float(quadratic_correction_weights(tri, exclude=raster_region) @ f), trapezoid
+
+
 # The P2 rule's error falls as h^2 on the rig's line patterns (its gradients come from
 # the data, to O(h) across anisotropic triangles: cos^n lobes on meridian lines 10, 6, 3,
 # 1.5 deg apart give errors -1.8e-4, -5.8e-5, -1.3e-5, -3.7e-6 for n = 1), so the value
 # from every other line (twice the spacing) is off by ~2^2 times as much and
-# |Q(2h) - Q(h)| / (2^2 - 1) estimates Q(h)'s own error: 0.9..3x the actual error on
-# those lobes (tests/host/test_line_halves.py).  Assuming h^3 (/7) understated it 2-3x.
+# |Q(2h) - Q(h)| / (2^2 - 1) estimates Q(h)'s own error: 1.0..3.1x the actual error for
+# cos^1, cos^2 and cos^20 lobes on lines 10, 6 and 3 deg apart (7.5x for cos^8 at 6 deg;
+# tests/host/test_line_halves.py).  Assuming h^3 (/7) understated it up to 2.3x.
 HALVING_ORDER = 2
+
+
+# The halves must see the curvature the P2 correction acts on: at twice the spacing the
+# trapezoid rule's error is 2^2 times its error at h, so |T(2h) - T(h)| should be about
+# 3 |Q - T|.  Where the halves' trapezoid moved less than half of that, they left the
+# lines that matter in both halves (a lamella's refinement strips, kept whole by
+# line_halves' span rule) and their spread says nothing about the P2 value's error: the
+# budget falls back to |Q - T|.  (Simulated lamella, seeds 9, 16, 17: the trapezoid
+# 1.2e-4 low, the P2 value 3.1e-5 low, the halves within 3e-6 of it.)
+MIN_HALVING_REACH = 0.5
+
+
+def halving_reach(value: float, trapezoid: float, halves) -> float:
+    """max |T(half) - T| / ((2^p - 1) |Q - T|): the share of the trapezoid's error, as the
+    P2 correction estimates it, that the halves' own trapezoid rules show (~1 when the
+    halving probes where the integrand curves; inf without a correction to probe)."""
+    seen = max(abs(float(h[1]) - trapezoid) for h in halves)
+    expected = (2.0**HALVING_ORDER - 1.0) * abs(value - trapezoid)
+    return float("inf") if expected == 0.0 else seen / expected
 
 
 def halving_sigma(value: float, halves) -> float:
     """The discretisation sigma of `value` from the values of the same rule on the two
-    halves of its lines (every other line each): max |half - value| / (2^p - 1)."""
-    return max(abs(float(h) - value) for h in halves) / (2.0**HALVING_ORDER - 1.0)
+    halves of its lines (every other line each): max |half - value| / (2^p - 1).
+    halves: two (value, trapezoid) pairs, or two values."""
+    vals = [float(h[0]) if isinstance(h, (tuple, list)) else float(h) for h in halves]
+    return max(abs(v - value) for v in vals) / (2.0**HALVING_ORDER - 1.0)
 
 
 def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 0.0,
@@ -111,10 +146,11 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     raster_region: (M,) bool per merged point, the points of an evenly spaced raster
     (the peak block) whose discretisation error is sigma_raster_region (absolute, from
     the raster's own halves) instead of |quadratic - trapezoid|; the two add in quadrature.
-    halves: the values (hemisphere_value, same raster_region) of the same hemisphere from
-    each half of the incidence's lines (every other line, the reduction's line_halves):
-    the discretisation sigma outside the raster is then halving_sigma, the P2 value's own
-    error, instead of |quadratic - trapezoid|, the size of the correction made (a bound,
+    halves: (value, trapezoid) pairs (hemisphere_values, same raster_region) of the same
+    hemisphere from each half of the incidence's lines (every other line, the reduction's
+    line_halves): the discretisation sigma outside the raster is then halving_sigma, the
+    P2 value's own error -- if the halves reach the curvature (halving_reach >=
+    MIN_HALVING_REACH) -- instead of |quadratic - trapezoid|, the size of the correction made (a bound,
     ~4x the error on the simulated aerogel).
     """
     r_sig = as_nonnegative_scalar(rel_sigma_reference_beam, "rel_sigma_reference_beam")
@@ -133,11 +169,18 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     measured_sr = float(w_trap.sum())
     band = estimate_missing_band(tri, f, measured_sr)
     value = value_trap + correction + band.estimate
+    reach = None
     if halves is not None:
-        halves = tuple(float(h) for h in halves)
-        if len(halves) != 2 or not all(np.isfinite(halves)):
-            raise ValueError(f"halves is {halves}, expected two finite values (one per half of the lines)")
-    sigma_disc = abs(correction) if halves is None else halving_sigma(value, halves)
+        halves = tuple(tuple(float(x) for x in h) for h in halves)
+        if len(halves) != 2 or any(len(h) != 2 for h in halves) or not np.all(np.isfinite(halves)):
+            raise ValueError(f"halves is {halves}, expected two finite (value, trapezoid) pairs, one per half "
+                             f"of the lines")
+        # the trapezoid here as the halves have it: with the band, without the block's exclusion
+        reach = halving_reach(value, value - correction, halves)
+    if halves is not None and reach >= MIN_HALVING_REACH:
+        sigma_disc = halving_sigma(value, halves)
+    else:
+        sigma_disc = abs(correction)
     if raster_region is not None:
         value_quad = value_trap + quadratic_correction(tri, f)    # the rule over the whole region, as reported
         sigma_disc = float(np.hypot(sigma_disc, as_nonnegative_scalar(sigma_raster_region, "sigma_raster_region")))
@@ -158,8 +201,9 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
         value_quadratic=value_quad,
         missing_estimate=band.estimate,
         coverage=min(measured_sr / np.pi, 1.0),
-        value_half_a=None if halves is None else halves[0],
-        value_half_b=None if halves is None else halves[1],
+        value_half_a=None if halves is None else halves[0][0],
+        value_half_b=None if halves is None else halves[1][0],
+        halving_reach=reach,
     )
     return HemisphereIntegral(
         budget=budget, side=hemi.side, n_points=len(hemi.source_index),
@@ -210,9 +254,10 @@ def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float =
     raster_region: (N,) bool per point of `inc`, an evenly spaced raster with its own
     discretisation sigma_raster_region (absolute, in tau) -- see integrate_hemisphere; it
     goes to the hemisphere that holds the raster's points.
-    halves: {side: (value from one half of the lines, from the other)} (incidence_values
-    of each half): the side's discretisation sigma is then the P2 value's own error by
-    halving (integrate_hemisphere); a side missing or None keeps |quadratic - trapezoid|.
+    halves: {side: ((value, trapezoid) from one half of the lines, from the other)}
+    (incidence_values of each half): the side's discretisation sigma is then the P2
+    value's own error by halving (integrate_hemisphere); a side missing or None keeps
+    |quadratic - trapezoid|.
 
     A side in `sides` with no measured point gets None; a side not in `sides` keeps
     what `inc` had.  solid_angle_sr is each point's Voronoi cell in its hemisphere
@@ -261,7 +306,7 @@ def _merged_region(hemi: Hemisphere, raster_region, n_points: int):
 def incidence_values(inc: IncidenceBRTF, *, raster_region=None, sides=SIDES,
                      merge_tol_rad: float = DEFAULT_MERGE_TOL_RAD,
                      equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD) -> dict:
-    """{side: the value integrate_incidence would give (hemisphere_value), or None where
+    """{side: (the value integrate_incidence would give, its trapezoid part: hemisphere_values), or None where
     the side has no points or they span no area}: the cheap half of the budget, for the
     values of a subset of the lines (the halving estimate of the discretisation)."""
     out = {}
@@ -269,7 +314,7 @@ def incidence_values(inc: IncidenceBRTF, *, raster_region=None, sides=SIDES,
         try:
             hemi = prepare_hemisphere(inc.theta_out_deg, inc.phi_out_deg, inc.brtf, inc.sigma, side,
                                       merge_tol_rad=merge_tol_rad, equator_tol_rad=equator_tol_rad)
-            out[side] = hemisphere_value(hemi, _merged_region(hemi, raster_region, len(inc.brtf)))
+            out[side] = hemisphere_values(hemi, _merged_region(hemi, raster_region, len(inc.brtf)))
         except (EmptyHemisphereError, DegenerateDirectionsError):
             out[side] = None
     return out

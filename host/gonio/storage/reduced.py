@@ -32,7 +32,7 @@ def _finite(name: str, values) -> None:
 
 
 # None where not estimated: not halved, no neighbouring incidence
-OPTIONAL_BUDGET_FIELDS = ("value_half_a", "value_half_b", "sigma_pointing")
+OPTIONAL_BUDGET_FIELDS = ("value_half_a", "value_half_b", "halving_reach", "sigma_pointing")
 
 
 def _budget(t: TauBudget | None, where: str) -> str:
