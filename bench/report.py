@@ -70,7 +70,14 @@ TABLES = {
             ("dominant_term_runs.sigma_statistical", "runs stat. dominant"),
             ("dominant_term_runs.sigma_reference", "ref. dominant"),
             ("dominant_term_runs.sigma_discretisation", "disc. dominant"),
-            ("dominant_term_runs.sigma_missing", "miss. dominant")]}),
+            ("dominant_term_runs.sigma_missing", "miss. dominant"),
+            ("halving_used_runs", "disc. from halves")]}),
+        ("Against the truth at the incidence the lamp gave (the simulator's knowledge: a diagnosis)", "summary",
+         {"key_name": "sample", "columns": [
+             ("at_true_incidence.coverage_2sigma", "within 2 sigma (%)", 100.0),
+             ("at_true_incidence.one_lamp_state_runs", "runs in one lamp state"),
+             ("at_true_incidence.one_lamp_state_covered_nominal", "of those within 2 sigma of the nominal truth"),
+             ("at_true_incidence.one_lamp_state_covered_true", "of the truth at the true incidence")]}),
     ],
     "reduction_scaling": [
         ("CPU time per stage (median, s)", "rows", [

@@ -169,6 +169,7 @@ def one_run(job) -> dict:
 
 
 def summarise(runs) -> dict:
+    from gonio.sphere.integrate import MIN_HALVING_REACH   # the halves' spread is used from this reach on
     ok = [r for r in runs if "failed" not in r]
     if not ok:
         return {"runs": len(runs), "failed": len(runs)}
@@ -192,6 +193,8 @@ def summarise(runs) -> dict:
         "term_median": {k: float(np.median(v)) for k, v in terms.items()},
         "dominant_term_runs": dominant,
         **_at_true_incidence(ok),
+        # how many runs' discretisation sigma came from the halves (gonio.reduce.line_halves)
+        "halving_used_runs": int(sum((r["budget"].get("halving_reach") or 0.0) >= MIN_HALVING_REACH for r in ok)),
         "points_median": int(np.median([r["points"] for r in ok])),
         "rig_s_median": float(np.median([r["rig_s"] for r in ok])),
         "wall_s_median": float(np.median([r["measure_wall_s"] + r["reduce_wall_s"] for r in ok])),

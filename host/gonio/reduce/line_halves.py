@@ -6,21 +6,24 @@ its error (sphere/integrate.py); what is left is the P2 rule's own error, which 
 h^2 with the spacing h between lines on the rig's patterns.  The same rule on every
 other line (h doubled) is off by ~2^2 times as much, so the spread of the two halves'
 values about the whole's estimates the whole's error (sphere.halving_sigma, which says
-why h^2).  Before this the
-budget kept |Q - T|, the size of the correction made, as its discretisation sigma: a
-bound ~4x the error on the simulated aerogel (coverage 100 %, pull rms 0.22).
+why h^2) -- where the halves see the curvature at all (sphere.halving_reach: their
+trapezoid rules must move by about the 3 |Q - T| the correction predicts; else the
+budget keeps |Q - T|).  Before this the budget kept |Q - T|, the size of the correction
+made, everywhere: a bound ~4x the error on the simulated aerogel (coverage 100 %, pull
+rms 0.22).
 
 Lines are the sweeps of one detector axis (elevation sweeps at a fixed azimuth,
 azimuth sweeps at a fixed elevation), ordered by that fixed angle; sweeps at the same
 angle (a line swept again, a serpentine's return) are one line.  Alternate lines go to
 alternate halves, so a region refined to spacing h gets 2h in each half and a coarse
-region twice its own spacing; the two outermost lines of each axis go into both halves,
-so that a half covers the same region as the whole (a half that lost the hemisphere's
-edge would differ by the band it lost, not by its spacing), and so does a line whose
-neighbours do not span 90 % of it: a full line between two refinement strips, whose
-removal would open a hole beyond the strips' ends (on the simulated lamella that hole,
-not the spacing, made the halves differ by 1.7e-3 where the value was right to 1e-4).  The peak block's raster (scan/peak_block.py) has its
-own halves (reference.raster_integral): its lines go into both.
+region twice its own spacing.  The two outermost lines of each axis go into both
+halves, so that a half covers the same region as the whole (a half that lost the
+hemisphere's edge would differ by the band it lost, not by its spacing), and so does a
+line whose neighbours do not span 90 % of it: a full line between two refinement
+strips, whose removal would open a hole beyond the strips' ends (on the simulated
+lamella that hole, not the spacing, made the halves differ by 1.7e-3 where the value was
+right to 1e-4).  The peak block's raster (scan/peak_block.py) has its own halves
+(reference.raster_integral): its lines go into both.
 """
 from __future__ import annotations
 
