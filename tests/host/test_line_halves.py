@@ -109,8 +109,8 @@ def test_on_smooth_lobes_the_halving_sigma_is_the_size_of_the_p2_values_error(n_
     assert 0.6 * error <= sigma <= 4.0 * error, (sigma, error)
     # the halves' trapezoid moves by ~3 |Q - T| where the lobe is resolved (reach ~1),
     # so the budget uses their spread; on a cos^20 lobe at 3 deg the correction runs
-    # ahead of the trapezoid's error (reach 0.29) and the budget keeps |Q - T|, 7x the
-    # error: a bound either way
+    # ahead of the trapezoid's error (reach 0.29) and the budget takes the halves' full
+    # spread, 7x the error: a bound either way
     reach = sphere.halving_reach(whole[0], whole[1], halved)
     if n_cos < 20 or spacing_deg > 3.0:
         assert 0.8 <= reach <= 1.2, reach
@@ -148,12 +148,15 @@ def test_the_budget_takes_the_halves_and_refuses_a_half_missing():
     assert halved.sigma_discretisation == pytest.approx(6e-4 / 3.0)
     assert halved.halving_reach == pytest.approx(1.0)
     assert (halved.value_half_a, halved.value_half_b) == (plain.value + 3e-4, plain.value - 6e-4)
-    # halves that kept the curving lines in both: their trapezoid hardly moved, so their
-    # spread says nothing and |Q - T| stands
+    # halves that kept the curving lines in both: their trapezoid hardly moved, the order
+    # is not verified, and the larger of their full spread and |Q - T| stands
     blind = ((plain.value + 1e-7, t + 0.1 * q_t), (plain.value, t))
     b = sphere.integrate_incidence(inc, sides=("transmission",), halves={"transmission": blind}).tau
     assert b.halving_reach == pytest.approx(0.1 / 3.0)
     assert b.sigma_discretisation == pytest.approx(abs(q_t))
+    swinging = ((plain.value + 5.0 * abs(q_t), t + 0.1 * q_t), (plain.value, t))
+    b = sphere.integrate_incidence(inc, sides=("transmission",), halves={"transmission": swinging}).tau
+    assert b.sigma_discretisation == pytest.approx(5.0 * abs(q_t))
     with pytest.raises(ValueError, match="two finite"):
         sphere.integrate_incidence(inc, sides=("transmission",),
                                    halves={"transmission": ((plain.value, t), (float("nan"), t))})

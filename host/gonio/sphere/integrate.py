@@ -30,7 +30,8 @@ simulated aerogel.  The budget
 * sigma_discretisation: given the values from each half of the lines (halves) and
   if their trapezoid rules moved by at least half of what the correction predicts
   (halving_reach), max |half - value| / (2^2 - 1), the P2 value's own error
-  (halving_sigma); else
+  (halving_sigma); given halves that did not, the larger of max |half - value| and
+  |quadratic - trapezoid|; without halves
   |quadratic - trapezoid|, the quadratic (P2) rule through the same vertex values with
   gradients estimated from the data (quadratic.py): the curvature the trapezoid rule
   ignores, the size of the correction made with it (in the peak block's raster: the
@@ -109,14 +110,19 @@ def hemisphere_values(hemi: Hemisphere, raster_region=None) -> tuple[float, floa
 HALVING_ORDER = 2
 
 
-# The halves must see the curvature the P2 correction acts on: at twice the spacing the
-# trapezoid rule's error is 2^2 times its error at h, so |T(2h) - T(h)| should be about
-# 3 |Q - T|.  Where the halves' trapezoid moved less than half of that, they left the
-# lines that matter in both halves (a lamella's refinement strips, kept whole by
-# line_halves' span rule) and their spread says nothing about the P2 value's error: the
-# budget falls back to |Q - T|.  (Simulated lamella, seeds 9, 16, 17: the trapezoid
-# 1.2e-4 low, the P2 value 3.1e-5 low, the halves within 3e-6 of it.)
+# The halving's factor 1 / (2^2 - 1) holds where the rules are in their asymptotic range.
+# The check: at twice the spacing the trapezoid rule's error is 2^2 times its error at
+# h, so |T(2h) - T(h)| should be about 3 |Q - T|.  Where the halves' trapezoid moved less
+# than half of that, the order is not verified -- the halves kept the curving lines in
+# both (a lamella's refinement strips, kept whole by line_halves' span rule), or the P2
+# correction swings with the spacing near a band's edge -- and the budget takes, as
+# Roache's grid convergence index does for an unverified order, a factor of safety of 3
+# on the halving estimate (the halves' full spread), and |Q - T| if that is larger.
+# (Simulated lamella, 100 seeds, runs in one lamp state outside 2 sigma of the truth at
+# their true incidence with |Q - T| alone: 12 of 39, reach 0.00-0.26 in all; seeds 9,
+# 16, 17: the trapezoid 1.2e-4 low, the P2 value 3.1e-5 low, the halves within 3e-6.)
 MIN_HALVING_REACH = 0.5
+UNVERIFIED_ORDER_SAFETY = 3.0
 
 
 def halving_reach(value: float, trapezoid: float, halves) -> float:
@@ -150,7 +156,8 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     hemisphere from each half of the incidence's lines (every other line, the reduction's
     line_halves): the discretisation sigma outside the raster is then halving_sigma, the
     P2 value's own error -- if the halves reach the curvature (halving_reach >=
-    MIN_HALVING_REACH) -- instead of |quadratic - trapezoid|, the size of the correction made (a bound,
+    MIN_HALVING_REACH; else 3 times that, at least |quadratic - trapezoid|) -- instead
+    of |quadratic - trapezoid|, the size of the correction made (a bound,
     ~4x the error on the simulated aerogel).
     """
     r_sig = as_nonnegative_scalar(rel_sigma_reference_beam, "rel_sigma_reference_beam")
@@ -177,10 +184,12 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
                              f"of the lines")
         # the trapezoid here as the halves have it: with the band, without the block's exclusion
         reach = halving_reach(value, value - correction, halves)
-    if halves is not None and reach >= MIN_HALVING_REACH:
+    if halves is None:
+        sigma_disc = abs(correction)
+    elif reach >= MIN_HALVING_REACH:
         sigma_disc = halving_sigma(value, halves)
     else:
-        sigma_disc = abs(correction)
+        sigma_disc = max(UNVERIFIED_ORDER_SAFETY * halving_sigma(value, halves), abs(correction))
     if raster_region is not None:
         value_quad = value_trap + quadratic_correction(tri, f)    # the rule over the whole region, as reported
         sigma_disc = float(np.hypot(sigma_disc, as_nonnegative_scalar(sigma_raster_region, "sigma_raster_region")))
