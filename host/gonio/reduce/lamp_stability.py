@@ -146,8 +146,13 @@ def estimate(spans_s, changes, sigma_changes=None, source: str = "") -> LampStab
 # jump across a splitter whose ratio changes by 2 % per cm (6.7e-4 of the share;
 # estimated: 5.7e-4 of the normalisation, which the reference cell's field stop and the
 # beam's width change also enter).
+#   pointing_rms_deg: `gonio lamp-stability` over 90 of those files (honeycomb and lambert,
+# seeds 0-44): 0.0068 deg.  The simulated lamp starts every run un-jumped, so its history
+# wanders less than a lamp burning on would (the tilt's stationary spread is 0.0125 deg
+# per axis), while a real rig's centres carry the parallax of lateral shifts as well.
 DEFAULT = LampStability(jump_rate_per_s=0.0034275550657064347, change_rms_rel=0.0005733457565676429,
-                        runs=269, runs_with_jump=153, source="simulated rig, bench/tau_coverage.py seeds 0-44")
+                        runs=269, runs_with_jump=153, source="simulated rig, bench/tau_coverage.py seeds 0-44",
+                        pointing_rms_deg=0.006848240605287408)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -213,8 +218,8 @@ def pointing_rms_deg(centers_deg) -> float:
     of the opening rasters' beam centres about their median.  The runs must share one
     alignment of the detector (its zero is in every centre).  The centre moves with the
     beam's tilt and with the parallax of its lateral shift (0.3 mm at 1 m is 0.017 deg),
-    which one detector distance cannot tell apart, so as the spread of the incidence's
-    tilt it is an upper bound (pointing.py)."""
+    which one detector distance cannot tell apart: as the spread of the incidence's tilt
+    it counts the parallax too (pointing.py)."""
     c = np.asarray(centers_deg, dtype=float)
     if c.ndim != 2 or c.shape[1] != 2 or not np.all(np.isfinite(c)):
         raise ValueError(f"pointing: beam centres of shape {c.shape}, expected finite (runs, 2) (azimuth, elevation)")

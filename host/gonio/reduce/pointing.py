@@ -18,8 +18,8 @@ The budget's term:
                                                                where a tilt in any direction
                                                                moves theta_in)
 
-pointing_rms from the rig's history (LampStability.pointing_rms_deg, an upper bound of
-the tilt's spread), the slope from the run's own neighbouring incidences at the same
+pointing_rms from the rig's history (LampStability.pointing_rms_deg: the spread of the
+beam centres, parallax included), the slope from the run's own neighbouring incidences at the same
 phi_in (normal incidence belongs to every phi_in): the larger of the two one-sided
 differences, so that a kink is not averaged away.  Incidences 15 deg apart see only the
 secant: a lamella's tau at normal incidence rises 0.0189 per deg over its first 5 deg
