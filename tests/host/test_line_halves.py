@@ -157,6 +157,8 @@ def test_the_budget_takes_the_halves_and_refuses_a_half_missing():
     swinging = ((plain.value + 5.0 * abs(q_t), t + 0.1 * q_t), (plain.value, t))
     b = sphere.integrate_incidence(inc, sides=("transmission",), halves={"transmission": swinging}).tau
     assert b.sigma_discretisation == pytest.approx(5.0 * abs(q_t))
+    with pytest.raises(ValueError, match="value, trapezoid"):
+        sphere.integrate_incidence(inc, sides=("transmission",), halves={"transmission": (plain.value, plain.value)})
     with pytest.raises(ValueError, match="two finite"):
         sphere.integrate_incidence(inc, sides=("transmission",),
                                    halves={"transmission": ((plain.value, t), (float("nan"), t))})

@@ -178,7 +178,11 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     value = value_trap + correction + band.estimate
     reach = None
     if halves is not None:
-        halves = tuple(tuple(float(x) for x in h) for h in halves)
+        try:
+            halves = tuple(tuple(float(x) for x in h) for h in halves)
+        except TypeError:
+            raise ValueError(f"halves is {halves!r}, expected two (value, trapezoid) pairs, one per half of "
+                             f"the lines (sphere.incidence_values of each half)") from None
         if len(halves) != 2 or any(len(h) != 2 for h in halves) or not np.all(np.isfinite(halves)):
             raise ValueError(f"halves is {halves}, expected two finite (value, trapezoid) pairs, one per half "
                              f"of the lines")
