@@ -201,7 +201,9 @@ def targets(rows) -> dict:
             "30 177 s at 0.049 %, 60 194 s at 0.027 %, ratios 0.70, 0.80, 0.21: T2 met), but on the rig "
             "polymer's tau then comes out 0.05 % high in 3 of 4 seeds against discretisation sigmas |Q - T| of "
             "2e-5..6e-5 (z up to +16): the rule may only trust the P2 value once the reduction estimates that "
-            "value's own error, and the two must land together with the coverage study measured again")}
+            "value's own error -- it does since 2c81e01 (the same rule on every other line, reduce/line_halves.py) "
+            "-- and the branch's rule must land with the coverage study measured again (a --keep-raw run, "
+            "~2.5 h on two cores)")}
     # T3
     ref = pick("aerogel", 30.0, "refine")
     any_ok = [r for r in lab if r["sample"] == "aerogel" and r["theta_in_deg"] == 30.0
