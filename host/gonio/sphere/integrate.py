@@ -82,11 +82,7 @@ def hemisphere_value(hemi: Hemisphere, raster_region=None) -> float:
     raster_region, (M,) bool per merged point, as in integrate_hemisphere) and the
     missing-band estimate -- without the Voronoi half of the budget, which costs most of
     integrate_hemisphere's time: the same number as its budget.value."""
-    tri = hemi.require_triangulation()
-    f = hemi.merged.values
-    w_trap = trapezoid_cos_weights_sr(tri)
-    band = estimate_missing_band(tri, f, float(w_trap.sum()))
-    return float(w_trap @ f) + float(quadratic_correction_weights(tri, exclude=raster_region) @ f) + band.estimate
+    return hemisphere_values(hemi, raster_region)[0]
 
 
 def hemisphere_values(hemi: Hemisphere, raster_region=None) -> tuple[float, float]:
