@@ -24,11 +24,16 @@ def _cpu_model() -> str:
 
 
 def git_commit() -> str:
-    """The commit the benchmark code ran at, '+dirty' if the work tree had changes."""
+    """The commit the benchmark code ran at, '+dirty' if the work tree had changes.
+
+    The benchmarks' own outputs (bench/results, docs/benchmarks.md) do not count: `make
+    bench` rewrites them study after study, so counting them would mark every study but
+    the first dirty although the code that ran was the commit's."""
     try:
         rev = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=REPO, capture_output=True,
                              text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                ":(exclude)bench/results", ":(exclude)docs/benchmarks.md"], cwd=REPO,
                                capture_output=True, text=True, check=True).stdout.strip()
         return rev + ("+dirty" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
