@@ -150,5 +150,33 @@ class Axis:
         return self.to_degrees(self.move_to(self.to_increments(deg), timeout_s))
 
 
+def move_together(targets: dict[Axis, int], timeout_s: float = 120.0) -> None:
+    """Profile-position moves of several axes at once (each at its profile velocity,
+    0x6081); returns when every one has reached its target.  The set-points are all
+    given before any wait, so the moves overlap and take as long as the longest."""
+    moving = {a: int(t) for a, t in targets.items() if a.position() != int(t)}
+    if not moving:
+        return
+    for a, t in moving.items():
+        a.set_mode(MODE_PP)
+        a.dev.write(a.obj(0x607A), 0, t)
+        a.dev.write(a.obj(0x6040), 0, 0x0F)
+    start = next(iter(moving))._history_len()
+    for a in moving:
+        a.dev.write(a.obj(0x6040), 0, 0x1F)
+    for a, t in moving.items():
+        a._wait_sw(start, 0x1400, 0x1400, timeout_s, f"the end of the move to {t}")
+        pos = a.position()
+        if pos != t:
+            raise DeviceError(f"axis {a.n} ({a.name}) stopped at {pos}, not at its target {t} "
+                              f"(statusword 0x{a.statusword():04X})")
+
+
+def run_up_increments(velocity: int, acceleration: int) -> int:
+    """The firmware's run-up distance in increments (motion/sweep.c run_up): v^2/(2a),
+    5 ms at speed and 16 increments, in its integer arithmetic."""
+    return (velocity * velocity) // (2 * acceleration) + velocity // 200 + 16
+
+
 def all_axes(device: Device) -> dict[int, Axis]:
     return {n: Axis(device, n) for n in (1, 2, 3, 4)}

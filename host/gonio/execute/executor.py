@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 
 from ..driver.acquisition import run_sweep, set_gain, set_shutter
-from ..driver.axes import all_axes
+from ..driver.axes import all_axes, move_together, run_up_increments
 from ..driver.device import Device, DeviceError
 from ..scan.plan import Plan, Sweep, estimate_cost, validate
 from ..storage.raw import RawWriter
@@ -17,6 +17,7 @@ class Executor:
         self.dev, self.writer = device, writer
         self.axes = all_axes(device)
         self.kinematics = {n: a.kinematics() for n, a in self.axes.items()}
+        self._acceleration = {n: device.read(a.obj(0x6083)) for n, a in self.axes.items()}
         self.progress = progress   # a rich Progress (or None for silence)
         self.executed: list[Sweep] = []
         self._gain = "unset"
@@ -25,18 +26,20 @@ class Executor:
     def positions_deg(self) -> dict[int, float]:
         return {n: a.position_deg() for n, a in self.axes.items()}
 
-    def _prepare(self, s: Sweep) -> None:
+    def _prepare(self, s: Sweep, start: int, end: int, velocity: int) -> None:
+        """Shutter, gain, and every axis where the sweep begins: the standing axes at
+        their angles and the swept one at the firmware's run-up point, all moving at
+        once (the firmware's own run-up then has nothing left to do)."""
         if self._shutter != s.shutter_open:
             set_shutter(self.dev, s.shutter_open)
             self._shutter = s.shutter_open
         if self._gain != s.gain_stage:
             set_gain(self.dev, s.gain_stage)
             self._gain = s.gain_stage
-        for axis, deg in s.fixed_deg:  # the standing axes, in the plan's order
-            a = self.axes[axis]
-            target = a.to_increments(deg)
-            if a.position() != target:
-                a.move_to(target)
+        targets = {self.axes[axis]: self.axes[axis].to_increments(deg) for axis, deg in s.fixed_deg}
+        direction = 1 if end > start else -1
+        targets[self.axes[s.axis]] = start - direction * run_up_increments(velocity, self._acceleration[s.axis])
+        move_together(targets)
 
     def run(self, plan: Plan, group_of=lambda s: s.kind) -> list[str]:
         """Runs every sweep; returns the raw-file groups written, in order."""
@@ -48,10 +51,10 @@ class Executor:
                                           total=max(cost.total_s, 1e-9))
         written = []
         for i, s in enumerate(plan.sweeps):
-            self._prepare(s)
             a = self.axes[s.axis]
             start, end = a.to_increments(s.start_deg), a.to_increments(s.end_deg)
             velocity = max(1, round(s.velocity_deg_s * float(a.scale)))
+            self._prepare(s, start, end, velocity)
             t0 = time.monotonic()
             try:
                 result = run_sweep(self.dev, s.axis, start, end, velocity, s.rate_hz)

@@ -17,7 +17,7 @@ sweeps ("A", parallels: e fixed, u runs).  The azimuth axis stops at +-185 deg, 
 hemisphere, which always contains azimuth 180, is split by the seam at +-180: a
 direction with |azimuth| > 175 can be reached from either side, an A-line across the
 seam is measured as two sweeps, and going from one side to the other is a move of about
-360 deg (18 s at the positioning speed).
+360 deg (12 s at the positioning speed, 30 deg/s).
 """
 from __future__ import annotations
 

@@ -3,9 +3,10 @@
 A Sweep moves one axis at constant velocity between two angles while sampling, with
 the other axes standing at given angles, a gain mode and the shutter state.  A Plan is
 a list of sweeps plus the incidences they belong to.  Its rig time is estimated from
-the axes' kinematics the way the firmware moves (docs/protocol.md "Sweeps"): the axes
-that stand still are positioned first (profile moves), then the swept axis runs up to
-start - v^2/(2a), crosses the window at v and runs out as far beyond the end.
+the axes' kinematics the way the executor and the firmware move (docs/protocol.md
+"Sweeps"): the axes that stand still and the swept one, to its run-up point
+start - v^2/(2a), are positioned at once (profile moves, gonio.driver.axes.move_together);
+then the swept axis crosses the window at v and runs out as far beyond the end.
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from pathlib import Path
 
 KINDS = ("measure", "dark", "reference", "calibration")
 SDO_OVERHEAD_S = 0.004     # a sweep's set-up: about fifteen SDO round trips of ~0.26 ms
-MOVE_OVERHEAD_S = 0.0015   # a positioning move's handshake
+MOVE_OVERHEAD_S = 0.0015   # a positioning move's handshake (per axis; the handshakes are SDOs, one after another)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -160,24 +161,22 @@ def estimate_cost(plan: Plan, kinematics: dict, start_deg: dict[int, float] | No
     total = acquiring = moving = 0.0
     per = []
     for s in plan.sweeps:
-        t = SDO_OVERHEAD_S
-        # the axes that stand still move one after the other
-        for axis, deg in s.fixed_deg:
-            if axis in pos and pos[axis] != deg:
-                kin = kinematics[axis]
-                dt = kin.move_time_s(deg - pos[axis], kin.profile_velocity_deg_s or None) + MOVE_OVERHEAD_S
-                t += dt
-                moving += dt
-            pos[axis] = deg
         k = kinematics[s.axis]
         v = min(s.velocity_deg_s, k.max_velocity_deg_s)
         sign = 1.0 if s.end_deg > s.start_deg else -1.0
         r = run_up_deg(k, v)
         pre, post = s.start_deg - sign * r, s.end_deg + sign * r
-        if s.axis in pos:
-            dt = k.move_time_s(pre - pos[s.axis])
-            t += dt
-            moving += dt
+        # the standing axes and the swept one (to its run-up point) move at once, each at
+        # its profile velocity: the positioning takes as long as the longest move
+        moves = []
+        for axis, deg in (*s.fixed_deg, (s.axis, pre)):
+            if axis in pos and pos[axis] != deg:
+                kin = kinematics[axis]
+                moves.append(kin.move_time_s(deg - pos[axis], kin.profile_velocity_deg_s or None))
+            pos[axis] = deg
+        dt = max(moves, default=0.0) + MOVE_OVERHEAD_S * len(moves)
+        t = SDO_OVERHEAD_S + dt
+        moving += dt
         span = abs(post - pre)
         # the sweep's own move brakes with the acceleration, as the firmware does
         sweep_t = dataclasses.replace(k, deceleration_deg_s2=k.acceleration_deg_s2).move_time_s(span, v)

@@ -1,9 +1,9 @@
 """The order in which a plan's sweeps run: least positioning time between them.
 
 Sweep time does not depend on the order; the moves between sweeps do.  The executor
-positions the standing detector axis at its positioning speed, then brings the swept
-axis to the run-up point at full speed (plan.estimate_cost), so the cost of going from
-one sweep to the next is the sum of those two moves.  Each sweep may run either way
+positions the standing detector axis and brings the swept axis to the run-up point at
+once, each at its positioning speed (plan.estimate_cost), so the cost of going from
+one sweep to the next is the longer of those two moves.  Each sweep may run either way
 (reversing it makes rasters serpentine: the next line starts where the last one ended)
 and, near the seam, from either side of azimuth 180 (sweeps given as alternatives).
 
@@ -20,8 +20,7 @@ import numpy as np
 from .detector_space import AZIMUTH_ACCEL_DEG_S2, run_up_deg
 from .plan import Sweep
 
-POSITIONING_VELOCITY_DEG_S = 20.0   # the detector axes' profile velocity (0x6081)
-RUN_UP_VELOCITY_DEG_S = 30.0        # the swept axis goes to its run-up point at full speed
+POSITIONING_VELOCITY_DEG_S = 30.0   # the detector axes' profile velocity (0x6081 default: their top speed)
 
 
 def move_time_s(distance_deg, velocity_deg_s: float, accel_deg_s2: float = AZIMUTH_ACCEL_DEG_S2):
@@ -73,8 +72,8 @@ def _cost(o: _Options, az_deg: float, el_deg: float, idx: np.ndarray) -> np.ndar
     is_e = o.axis[idx] == 4
     here_fixed = np.where(is_e, az_deg, el_deg)
     here_swept = np.where(is_e, el_deg, az_deg)
-    return (move_time_s(o.fixed_deg[idx] - here_fixed, POSITIONING_VELOCITY_DEG_S)
-            + move_time_s(o.start_deg[idx] - here_swept, RUN_UP_VELOCITY_DEG_S))
+    return np.maximum(move_time_s(o.fixed_deg[idx] - here_fixed, POSITIONING_VELOCITY_DEG_S),
+                      move_time_s(o.start_deg[idx] - here_swept, POSITIONING_VELOCITY_DEG_S))
 
 
 def _greedy(o: _Options, n_cand: int, az: float, el: float, sides: tuple[int, ...]):
