@@ -10,6 +10,7 @@
 #include "od.h"
 #include "pdo.h"
 #include "sample_fifo.h"
+#include "sweep.h"
 
 typedef enum { ACQ_IDLE = 0, ACQ_FREE = 1, ACQ_SWEEP = 2 } acq_state_t;
 
@@ -42,8 +43,10 @@ static uint32_t period_us(void)
 static uint32_t on_rate(uint16_t id, int64_t v)
 {
     (void)id;
-    if (s.state != ACQ_IDLE)
-        return SDO_ABORT_STATE; /* no rate change while converting */
+    /* no rate change while converting, nor anywhere in a sweep: during its run-up and
+     * run-out the ADC is idle, but the sweep's samples are defined by the rate */
+    if (s.state != ACQ_IDLE || sweep_active())
+        return SDO_ABORT_STATE;
     g_od.acquisition.conversion_period = (1000000u + (uint32_t)v / 2) / (uint32_t)v;
     return 0;
 }
@@ -51,8 +54,10 @@ static uint32_t on_rate(uint16_t id, int64_t v)
 static uint32_t on_control(uint16_t id, int64_t v)
 {
     (void)id;
-    if (s.state == ACQ_SWEEP)
-        return SDO_ABORT_STATE; /* a sweep owns the acquisition */
+    /* a sweep owns the acquisition from run-up to run-out (free-running conversions
+     * started in its run-out would keep its end waiting for an empty FIFO) */
+    if (s.state == ACQ_SWEEP || sweep_active())
+        return SDO_ABORT_STATE;
     if (v == 1)
         return s.state == ACQ_FREE ? 0 : acq_start_free();
     acq_stop();
@@ -93,7 +98,9 @@ static uint32_t on_position_axis(uint16_t id, int64_t v)
 {
     (void)id;
     (void)v;
-    return s.state == ACQ_SWEEP ? SDO_ABORT_STATE : 0;
+    /* the sweep sets it to its axis; samples still queued in the run-out are encoded
+     * with the position axis of the moment they are sent */
+    return s.state == ACQ_SWEEP || sweep_active() ? SDO_ABORT_STATE : 0;
 }
 
 static const od_hook_t k_rate = {0, on_rate};

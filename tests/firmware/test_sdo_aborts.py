@@ -88,3 +88,37 @@ def test_shutter_refuses_to_open_with_the_interlock_open_08000022(rig):
     net.bus.rig.run_while_busy()
     assert abort_code(lambda: node.sdo.download(0x2130, 1, b"\x01")) == 0x08000022
     assert node.sdo[0x2131][1].raw == 0
+
+
+def test_sweep_fixes_rate_position_axis_and_acquisition_control_08000022(manual_rig):
+    """From run-up to run-out a sweep owns the acquisition, though the ADC only runs
+    between: the sample rate, the position axis and the acquisition control are refused
+    in every phase (run-up 1, acquiring 3, run-out 4), and accepted once it is over."""
+    net, node, _ = manual_rig
+    node.nmt.state = "OPERATIONAL"
+    enable(node, 4)
+    node.sdo[0x2100][1].raw = 2000
+    sweep = node.sdo[0x2140]
+    sweep[1].raw, sweep[2].raw, sweep[3].raw, sweep[4].raw = 4, 0, 4000, 24000
+    sweep[5].raw = 1
+
+    def refused_in(phase):
+        step_s, limit_s = 0.002, 30.0
+        waited = 0.0
+        while sweep[6].raw != phase:
+            assert waited < limit_s, f"sweep never reached state {phase} (state {sweep[6].raw})"
+            net.bus.advance(step_s)
+            waited += step_s
+        assert abort_code(lambda: node.sdo.download(0x2100, 1, struct.pack("<H", 1000))) == 0x08000022
+        assert abort_code(lambda: node.sdo.download(0x2100, 7, b"\x01")) == 0x08000022
+        assert abort_code(lambda: node.sdo.download(0x2100, 2, b"\x01")) == 0x08000022
+        assert sweep[6].raw == phase, "the refused writes must not have ended the phase early"
+
+    refused_in(1)  # run-up: the ADC is idle
+    refused_in(3)  # acquiring
+    refused_in(4)  # run-out: the ADC is idle again
+    assert node.sdo[0x2100][1].raw == 2000 and node.sdo[0x2100][8].raw == 500
+    sweep[5].raw = 0  # abort what is left of the run-out
+    assert sweep[6].raw in (5, 6)
+    node.sdo[0x2100][1].raw = 1000  # over: accepted
+    assert node.sdo[0x2100][8].raw == 1000
