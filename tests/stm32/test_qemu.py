@@ -435,9 +435,17 @@ def test_axis1_homes_on_current_position_and_moves_exactly_to_target(session):
 
     node.sdo[0x6060].raw = 1
     assert node.sdo[0x6061].raw == 1
+    # the test's own profile velocity: the EDS default of 0x6081 is the top speed 0x607F,
+    # which 6000 steps at the default acceleration never reach (a triangle, no cruise)
+    node.sdo[0x6081].raw = 4444
     v, a, d = node.sdo[0x6081].raw, node.sdo[0x6083].raw, node.sdo[0x6084].raw
+    assert v == 4444, "0x6081 must read back what was written"
     target = home + 6000
-    # trapezoid: accelerate to v, cruise, decelerate (v^2/a is well below the distance)
+    # trapezoid: accelerate to v, cruise, decelerate; the cruise checks below need a
+    # cruise phase of a good length (v^2/2a + v^2/2d well below the distance)
+    ramps = v * v / (2 * a) + v * v / (2 * d)
+    assert ramps + 1000 < target - home, (
+        f"no cruise phase to check: v {v}, a {a}, d {d} ramp over {ramps:.0f} of {target - home} steps")
     t_move = (target - home) / v + v / (2 * a) + v / (2 * d)
     node.sdo[0x607A].raw = target
     t0 = device_time_us(node)
