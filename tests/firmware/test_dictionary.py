@@ -58,46 +58,79 @@ def test_every_readable_entry_has_the_eds_type_length_and_default(rig):
     assert checked > 250
 
 
-def _test_value(var):
-    """A valid value different from the default where the object allows one."""
+# writable entries whose only valid write is their default, so the round trip cannot
+# tell a write from an ignored one; each is exercised where its effect shows
+DEFAULT_ONLY = {
+    (0x1003, 0): "only 0 may be written: the test fills the history first, so the write is seen to clear it",
+    (0x2140, 5): "1 starts a sweep, which needs an enabled axis and moves it (test_stream, test_sdo_aborts)",
+}
+RANGES = {datatypes.BOOLEAN: (0, 1), datatypes.INTEGER8: (-2**7, 2**7 - 1), datatypes.UNSIGNED8: (0, 2**8 - 1),
+          datatypes.INTEGER16: (-2**15, 2**15 - 1), datatypes.UNSIGNED16: (0, 2**16 - 1),
+          datatypes.INTEGER24: (-2**23, 2**23 - 1), datatypes.UNSIGNED24: (0, 2**24 - 1),
+          datatypes.INTEGER32: (-2**31, 2**31 - 1), datatypes.UNSIGNED32: (0, 2**32 - 1)}
+
+
+def _local_key(var):
     local = 0x6000 + (var.index - 0x6000) % 0x800 if 0x6000 <= var.index < 0x8000 else var.index
-    key = (local, var.subindex)
+    return local, var.subindex
+
+
+def _test_value(var):
+    """A valid value different from the default (None: not written here), and the value to
+    write back after the read where the test value would start something (None: none)."""
+    key = _local_key(var)
     special = {
-        (0x1003, 0): 0,            # only 0 (clears the history)
-        (0x1016, 1): (1 << 16) | 250,
-        (0x6040, 0): 0x0000,       # disable voltage: harmless
-        (0x6060, 0): 3,            # profile velocity
-        (0x6098, 0): 35,
-        (0x605A, 0): 2,
-        (0x2100, 2): 0,            # stop acquisition
-        (0x2130, 1): 0,            # close the shutter
-        (0x2140, 5): 0,            # abort (nothing to abort)
-        (0x2120, 4): 7000000,      # down threshold keeps > 10x up
-        (0x2120, 5): 600000,
-        (0x2150, 5): 1,            # clear the counters
+        (0x1003, 0): (0, None),             # only 0 (clears the history)
+        (0x1016, 1): ((1 << 16) | 250, None),
+        (0x6040, 0): (0x0006, None),        # shutdown: ready to switch on, no power, no motion
+        (0x6060, 0): (3, None),             # profile velocity (the axis is not enabled)
+        (0x6098, 0): (35, None),
+        (0x605A, 0): (2, None),
+        (0x607D, 1): (var.default - 1, None),  # the limits widen: min down, max up
+        (0x607D, 2): (var.default + 1, None),
+        (0x2100, 2): (1, 0),                # start free-running acquisition, then stop it
+        (0x2130, 1): (1, 0),                # open the shutter (the interlock is closed), then close it
+        (0x2140, 5): (0, None),             # abort (nothing to abort): see DEFAULT_ONLY
+        (0x2120, 4): (7000000, None),       # down threshold keeps > 10x up
+        (0x2120, 5): (600000, None),
+        (0x2150, 5): (1, None),             # clear the counters
     }
     if key in special:
         return special[key]
     if var.index in range(0x1400, 0x1C00):
-        return None  # PDO parameters: their own procedure, tested below
+        return None, None  # PDO parameters: their own procedure, tested below
     d = var.default
-    if var.max is not None and d + 1 <= var.max:
-        return d + 1
-    if var.min is not None and d - 1 >= var.min:
-        return d - 1
-    return d
+    lo, hi = RANGES.get(var.data_type, (None, None))
+    lo = var.min if var.min is not None else lo
+    hi = var.max if var.max is not None else hi
+    if hi is not None and d + 1 <= hi:
+        return d + 1, None
+    if lo is not None and d - 1 >= lo:
+        return d - 1, None
+    return d, None
 
 
 def test_every_writable_entry_round_trips(rig):
     net, node, _ = rig
+    node.nmt.state = "OPERATIONAL"  # acquisition starts only there
+    # an interlock opening and closing leaves EMCY 0x9000 in the history (0x1003), so that
+    # writing 0 to 0x1003:00 (its one valid value, the default) visibly clears it
+    sil = net.bus.rig.sil
+    sil.set_inputs(interlock_closed=False, lamp_ready=True)
+    net.bus.rig.run_while_busy()
+    sil.set_inputs(interlock_closed=True, lamp_ready=True)
+    net.bus.rig.run_while_busy()
+    assert node.sdo[0x1003][0].raw >= 1, "the interlock opening left no entry in the error history"
     written = 0
     for var in entries(node.object_dictionary):
         if not var.writable:
             continue
-        value = _test_value(var)
+        value, restore = _test_value(var)
         if value is None:
             continue
         where = f"0x{var.index:04X}:{var.subindex:02X} {var.name}"
+        if _local_key(var) not in DEFAULT_ONLY:
+            assert value != var.default, f"{where}: the test value {value!r} is the default: it proves nothing"
         try:
             node.sdo.download(var.index, var.subindex, var.encode_raw(value))
         except canopen.SdoAbortedError as e:
@@ -107,6 +140,8 @@ def test_every_writable_entry_round_trips(rig):
             back = var.decode_raw(node.sdo.upload(var.index, var.subindex))
             expect = 0 if (var.index, var.subindex) == (0x1003, 0) else value
             assert back == expect, f"{where}: wrote {value!r}, read back {back!r}"
+        if restore is not None:
+            node.sdo.download(var.index, var.subindex, var.encode_raw(restore))
     assert written > 60
 
 
