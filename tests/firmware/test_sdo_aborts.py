@@ -29,11 +29,8 @@ def abort_code(fn):
     ("SYNC transmission type", lambda n: n.sdo.download(0x1800, 2, b"\x01"), 0x06090030),
     ("mapping a valid PDO", lambda n: n.sdo.download(0x1A00, 0, b"\x00"), 0x06010000),
     ("no hysteresis left", lambda n: n.sdo.download(0x2120, 5, struct.pack("<I", 900000)), 0x06090030),
-    ("shutter with interlock open is tested below", None, None),
 ])
 def test_bad_request_aborts_with_its_code(rig, what, call, code):
-    if call is None:
-        return
     net, node, _ = rig
     assert abort_code(lambda: call(node)) == code, what
 
