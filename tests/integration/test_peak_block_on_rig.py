@@ -32,7 +32,7 @@ def attempt_windows(path):
         return out, rec
 
 
-@pytest.mark.parametrize("seed", [1, 2])
+@pytest.mark.parametrize("seed", [2, 3])
 def test_the_check_fails_exactly_the_attempts_during_which_the_lamp_jumped(tmp_path, seed):
     # a raster of 15 elevation lines 0.1 deg apart over a clear sample's delta, and a lamp
     # that jumps every 20 s on average: the ~20-s block meets a jump more often than not
@@ -62,9 +62,9 @@ def test_the_check_fails_exactly_the_attempts_during_which_the_lamp_jumped(tmp_p
 
 
 def test_a_raster_split_by_an_arc_jump_comes_out_right_after_the_block(tmp_path):
-    # seed 26: refine's raster over the delta runs from 211 s to 281 s of rig time and
-    # the lamp jumps at 230.4 s between its passes; merged, those passes made tau_dh
-    # 1.57 % high with a sigma of 1e-4 (bench/results/coverage.json, 2026-12-14)
+    # seed 26: the lamp jumps between refine's passes over the delta (the premise, asserted
+    # below); merged, such passes made tau_dh 1.57 % high with a sigma of 1e-4
+    # (bench/results/coverage.json, 2026-12-14)
     raw = tmp_path / "clear.h5"
     with Device(parse_bus_uri("sim?sample=clear&seed=26")) as dev:
         measure(dev, raw, MeasureOptions("clear", [0.0]), Refine(), say=lambda *a, **k: None)
