@@ -170,6 +170,7 @@ class Model:
         self._check_axes()
         self._assign_fields()
         self._check_stream()
+        self._derive_sizes()
 
     # -- structure -----------------------------------------------------------------
     def _check_axes(self):
@@ -245,6 +246,42 @@ class Model:
             subs = [sub for _, sub, _ in self.default_mapping(0x1A00 + int(tpdo[4:]) - 1)]
             if pair not in subs:
                 raise EdsError(f"{tpdo} must carry the pairing field {s['pair_by']}")
+
+    def _entry(self, index: int, sub: int) -> Entry:
+        for e in self.entries:
+            if (e.index, e.sub) == (index, sub):
+                return e
+        raise EdsError(f"0x{index:04X}:{sub:02X} is missing; the firmware sizes its buffers from it")
+
+    def _derive_sizes(self):
+        """Sizes the C code builds buffers and loops with, taken from the objects that
+        report them (so that the device cannot say one thing and do another)."""
+        fifo = self._entry(0x2000, 4)
+        if fifo.access != "const" or fifo.default is None:
+            raise EdsError("0x2000:04 Sample FIFO capacity must be a const with a default")
+        self.fifo_capacity = int_value(fifo.default, False, "0x2000:04 DefaultValue")[0]
+        if self.fifo_capacity < 2 or self.fifo_capacity & (self.fifo_capacity - 1) \
+                or self.fifo_capacity > 0xFFFF:
+            raise EdsError(f"0x2000:04 Sample FIFO capacity {self.fifo_capacity}: "
+                           "the ring needs a power of two that its UNSIGNED16 high-water mark can count")
+        # one entry per amplifier stage in each per-stage array
+        counts = {}
+        for index in (0x2121, 0x2122, 0x2123):
+            o = next((o for o in self.objs if o.index == index), None)
+            if o is None or o.otype != 0x8:
+                raise EdsError(f"0x{index:04X} must be an ARRAY with one entry per gain stage")
+            counts[index] = len(o.entries) - 1
+        if len(set(counts.values())) != 1:
+            raise EdsError(f"the per-stage arrays disagree on the number of gain stages: "
+                           + ", ".join(f"0x{i:04X} has {n}" for i, n in counts.items()))
+        self.gain_stages = counts[0x2123]
+        manual = self._entry(0x2120, 2)
+        if manual.high is None or int_value(manual.high, False, "0x2120:02 HighLimit")[0] != self.gain_stages - 1:
+            raise EdsError(f"0x2120:02 Manual stage HighLimit must be {self.gain_stages - 1} "
+                           f"(stages 0..{self.gain_stages - 1})")
+        bits = self.stream["gain_and_flags"]["gain_stage"]["bits"]
+        if self.gain_stages > 1 << bits:
+            raise EdsError(f"{self.gain_stages} gain stages do not fit the stream's {bits}-bit gain_stage field")
 
     def default_mapping(self, map_index: int) -> list[tuple[int, int, int]]:
         o = next(o for o in self.objs if o.index == map_index)
@@ -349,6 +386,9 @@ def gen_c(m: Model, outdir: Path) -> None:
     h.append(f"#define OD_AXIS_ENTRY_STRIDE {m.axis_entry_stride}u")
     h.append(f"#define OD_DICTIONARY_VERSION 0x{m.file_version():08X}u")
     h.append(f"#define OD_EDS_BLOB_LEN {len(blob)}u")
+    h.append(f"#define OD_SAMPLE_FIFO_CAPACITY {m.fifo_capacity}u   /* 0x2000:04, a power of two */")
+    h.append(f"#define OD_GAIN_STAGE_COUNT {m.gain_stages}u   /* entries of 0x2121..0x2123; 0x2120:02 up to "
+             f"{m.gain_stages - 1} */")
     h.append("")
     # sample-stream bit fields from protocol/sample_stream.toml
     h.append("/* Sample-stream layout, from protocol/sample_stream.toml */")

@@ -13,7 +13,10 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#define GAIN_STAGES 8u
+#include "od_gen.h"
+
+/* one per entry of the per-stage arrays 0x2121..0x2123 in the EDS */
+#define GAIN_STAGES OD_GAIN_STAGE_COUNT
 
 typedef struct {
     uint32_t down_threshold; /* |raw| above: less gain */

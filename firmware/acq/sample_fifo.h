@@ -8,7 +8,10 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#define SAMPLE_FIFO_LEN 128u /* power of two; 0x2000:04 in the EDS says the same */
+#include "od_gen.h"
+
+/* 0x2000:04 Sample FIFO capacity in the EDS (gen_od.py checks it is a power of two) */
+#define SAMPLE_FIFO_LEN OD_SAMPLE_FIFO_CAPACITY
 
 typedef struct {
     uint32_t t_us;
