@@ -3,8 +3,10 @@
  * Bit timing: 1 Mbit/s from PCLK1 with the sample point nearest 87.5 % (CiA 301);
  * at 42 MHz that is BRP 3, 14 time quanta, TS1 11, TS2 2: 85.7 %.  Filter bank 0
  * passes standard data frames only (IDE and RTR must be 0); identifiers are the
- * core's to sort, because RPDO COB-IDs change at run time.  Transmit priority is
- * by identifier (TXFP 0), as on the bus.  Bus-off is left to the core (ABOM 0): it
+ * core's to sort, because RPDO COB-IDs change at run time.  Transmit order is
+ * chronological (TXFP 1): can_tx_pump fills all three mailboxes, and by identifier
+ * (TXFP 0) frames of one identifier -- SDO block-upload segments on 0x590, the
+ * sample PDOs -- leave by mailbox number, not in the order queued.  Bus-off is left to the core (ABOM 0): it
  * calls hal_can_recover(), which restarts the controller.  The error state has
  * no interrupt for the way back to error-active, so it is followed by polling. */
 #include "bxcan.h"
@@ -73,6 +75,9 @@ bool bxcan_init(uint32_t apb1_hz)
         return false;
     }
     CAN1->BTR = bit_timing(apb1_hz);
+    /* mailboxes leave in the order they were requested (see the top of this file): the
+     * core queues frames in the order the bus must carry them */
+    CAN1->MCR |= CAN_MCR_TXFP;
     CAN1->FMR |= CAN_FMR_FINIT;
     CAN1->FA1R &= ~1u;
     CAN1->FS1R |= 1u;    /* bank 0: one 32-bit filter */
