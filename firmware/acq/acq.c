@@ -72,25 +72,30 @@ static uint32_t on_gain_threshold(uint16_t id, int64_t v)
     return (uint64_t)up * 10u < down ? 0 : SDO_ABORT_INVALID_VALUE;
 }
 
+static void switch_gain(uint8_t stage, uint32_t t_us)
+{
+    s.stage = stage;
+    s.switch_t = t_us;
+    hal_gain_select(stage);
+    g_od.gain.switch_count++;
+}
+
+/* A manual stage (or manual mode) takes effect at once while the ADC is idle; while it
+ * converts, acq_on_conversion switches at the end of the conversion under way, so that
+ * no conversion mixes two stages and each sample carries the stage it was converted at. */
 static uint32_t on_manual_stage(uint16_t id, int64_t v)
 {
     (void)id;
-    if (g_od.gain.mode == 1 && v != s.stage) {
-        s.stage = (uint8_t)v;
-        s.switch_t = hal_time_us();
-        hal_gain_select(s.stage);
-    }
+    if (s.state == ACQ_IDLE && g_od.gain.mode == 1 && v != s.stage)
+        switch_gain((uint8_t)v, hal_time_us());
     return 0;
 }
 
 static uint32_t on_gain_mode(uint16_t id, int64_t v)
 {
     (void)id;
-    if (v == 1 && g_od.gain.manual_stage != s.stage) {
-        s.stage = g_od.gain.manual_stage;
-        s.switch_t = hal_time_us();
-        hal_gain_select(s.stage);
-    }
+    if (s.state == ACQ_IDLE && v == 1 && g_od.gain.manual_stage != s.stage)
+        switch_gain(g_od.gain.manual_stage, hal_time_us());
     return 0;
 }
 
@@ -117,6 +122,7 @@ void acq_init(axis_t axes[])
     sample_fifo_init(&s.fifo);
     s.stage = g_od.gain.mode == 1 ? g_od.gain.manual_stage : 0;
     hal_gain_select(s.stage);
+    s.switch_t = hal_time_us() - 0x40000000u; /* power-on: no switch is recent */
     g_od.acquisition.conversion_period = period_us();
     od_set_hook(ODE_ACQUISITION_SAMPLE_RATE, &k_rate);
     od_set_hook(ODE_ACQUISITION_CONTROL, &k_control);
@@ -130,7 +136,11 @@ void acq_init(axis_t axes[])
 static void begin(uint8_t state)
 {
     s.state = state;
-    s.switch_t = hal_time_us() - 0x40000000u; /* no switch is recent */
+    /* a switch made while idle (a manual stage just before the start) still flags the
+     * first samples if its settling time is not over; an older one is forgotten */
+    uint32_t now = hal_time_us();
+    if ((uint32_t)(now - s.switch_t) >= g_od.gain_settling_time[s.stage])
+        s.switch_t = now - 0x40000000u; /* no switch is recent */
     hal_adc_start(period_us());
 }
 
@@ -224,12 +234,8 @@ void acq_on_conversion(uint32_t t_us, int32_t det, int32_t ref)
         autorange_cfg_t cfg = {g_od.gain.down_threshold, g_od.gain.up_threshold, sat};
         next = autorange_next(&cfg, s.stage, det);
     }
-    if (next != s.stage) {
-        s.stage = next;
-        s.switch_t = t_us;
-        hal_gain_select(next);
-        g_od.gain.switch_count++;
-    }
+    if (next != s.stage)
+        switch_gain(next, t_us);
 }
 
 unsigned acq_encode(const void *sample, can_frame_t out[], unsigned max)

@@ -145,6 +145,38 @@ static void test_gain_thresholds_keep_hysteresis(void)
     CHECK_EQ(th.gain, 5);
 }
 
+static void test_manual_gain_change_waits_for_the_conversion_boundary(void)
+{
+    th_power_on(NODE);
+    start_node();
+    CHECK_EQ(th_sdo_write(NODE, 0x2120, 1, 1, 1), 0); /* manual, ADC idle: at once */
+    CHECK_EQ(th_sdo_write(NODE, 0x2120, 2, 2, 1), 0);
+    CHECK_EQ(th.gain, 2);
+    CHECK_EQ(th_sdo_write(NODE, 0x2100, 2, 1, 1), 0); /* free-running, 500 us conversions */
+    th_wait_ms(5);
+    th.time_us += 100;                                 /* inside a conversion */
+    CHECK_EQ(th_sdo_write(NODE, 0x2120, 2, 5, 1), 0);
+    CHECK(th.gain == 2, "the stage changed to %u in the middle of a conversion", th.gain);
+    th.n_frames = 0;
+    th_wait_ms(5);
+    CHECK_EQ(th.gain, 5);
+    int stages[32], settling[32], n = 0;
+    for (unsigned i = 0; i < th.n_frames && n < 32; i++)
+        if (th.frames[i].id == 0x290) {
+            stages[n] = th.frames[i].data[1] & 0x07;
+            settling[n++] = (th.frames[i].data[1] & 0x10) != 0;
+        }
+    CHECK(n >= 4, "only %d samples", n);
+    /* the conversion under way at the write, and any still queued, keep stage 2; then 5, settling */
+    int k = 0;
+    while (k < n && stages[k] == 2)
+        k++;
+    CHECK(k >= 1 && k < n, "stages after the write: %d of %d samples at stage 2", k, n);
+    for (int i = k; i < n; i++)
+        CHECK(stages[i] == 5, "sample %d after the switch at stage %d", i, stages[i]);
+    CHECK(k < n && settling[k], "the first sample at the new stage is not flagged settling");
+}
+
 void run_service_tests(void);
 void run_service_tests(void)
 {
@@ -153,5 +185,6 @@ void run_service_tests(void)
     mt_run("acq: FIFO overflow is counted, flagged in the next sample and sent as EMCY", test_fifo_overflow_is_counted_flagged_and_reported);
     mt_run("io: an open interlock closes the shutter and refuses opening", test_interlock_closes_shutter_and_blocks_opening);
     mt_run("nmt: reset communication restores 0x1000-0x1FFF only", test_reset_communication_restores_comm_defaults_only);
-    mt_run("gain: thresholds keep their hysteresis; manual stage selects at once", test_gain_thresholds_keep_hysteresis);
+    mt_run("gain: thresholds keep their hysteresis; manual stage selects at once (ADC idle)", test_gain_thresholds_keep_hysteresis);
+    mt_run("gain: a manual stage written while converting switches between conversions", test_manual_gain_change_waits_for_the_conversion_boundary);
 }
