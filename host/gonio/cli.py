@@ -241,21 +241,63 @@ def cmd_lamp_stability(args) -> int:
     return 0
 
 
+def _integrate_inputs(files: list[str]) -> list[tuple[str, list]]:
+    """(file label, incidences) for each input of `gonio integrate`: a reduced file, a raw
+    file (reduced now) or pab-opto text files (read together, so that the transmission and
+    reflection files of one incidence merge).  Anything else is refused by name."""
+    import h5py
+
+    from .storage.raw import FORMAT as RAW_FORMAT
+    from .storage.reduced import FORMAT as REDUCED_FORMAT
+    from .storage.reduced import read_reduced
+    out, text_files = [], []
+    for f in files:
+        p = Path(f)
+        if not p.is_file():
+            raise FileNotFoundError(f"{f}: no such file")
+        if not h5py.is_hdf5(p):
+            text_files.append(f)
+            continue
+        try:
+            with h5py.File(p, "r") as h:
+                fmt = h.attrs.get("format")
+        except OSError as e:
+            raise UsageError(f"{f} looks like an HDF5 file but cannot be opened ({e}); expected a reduced file "
+                             f"({REDUCED_FORMAT}), a raw file ({RAW_FORMAT}) or pab-opto text files") from e
+        if fmt == REDUCED_FORMAT:
+            out.append((f, read_reduced(f).incidences))
+        elif fmt == RAW_FORMAT:
+            from .reduce.pipeline import reduce_run
+            out.append((f, reduce_run(f)[0].incidences))
+        else:
+            raise UsageError(f"{f} is an HDF5 file of format {fmt!r}; expected a reduced file ({REDUCED_FORMAT}), "
+                             f"a raw file ({RAW_FORMAT}) or pab-opto text files")
+    if text_files:
+        from .export.pabopto import parse_pabopto, read_pabopto
+        run = read_pabopto(text_files)   # a malformed file: PabOptoFormatError naming file and line
+        files_of: dict[tuple, list[str]] = {}
+        for f in text_files:             # which files made which incidence (read_pabopto's grouping)
+            q = parse_pabopto(f)
+            key = (round(q.theta_in, 6), round((q.phi_in + 90.0 - q.up_phi) % 360.0, 6) if q.theta_in > 0 else 0.0)
+            files_of.setdefault(key, []).append(Path(f).name)
+        for inc in run.incidences:
+            names = files_of.get((round(inc.theta_in_deg, 6), round(inc.phi_in_deg, 6)), text_files)
+            out.append((", ".join(names), [inc]))
+    return out
+
+
 def cmd_integrate(args) -> int:
     from . import sphere
-    from .storage.reduced import is_reduced_file, read_reduced
     rows = []
-    for f in args.files:
-        if is_reduced_file(f):
-            incs = read_reduced(f).incidences
-        else:
-            from .export.pabopto import read_pabopto
-            incs = [read_pabopto(f)]
+    for label, incs in _integrate_inputs(args.files):
         for inc in incs:
             if inc.tau is None:
                 inc = sphere.integrate_incidence(inc)
             t = inc.tau
-            rows.append({"file": str(f), "theta_in_deg": inc.theta_in_deg, "phi_in_deg": inc.phi_in_deg,
+            if t is None:
+                raise UsageError(f"{label}: theta_in {inc.theta_in_deg:g} deg has no point in the transmission "
+                                 f"hemisphere (theta_out >= 90 deg): there is no tau_dh to integrate")
+            rows.append({"file": str(label), "theta_in_deg": inc.theta_in_deg, "phi_in_deg": inc.phi_in_deg,
                          "tau_dh": t.value, "sigma": t.sigma, "coverage": t.coverage,
                          "budget": dataclasses.asdict(t)})
     text = "\n".join(f"{Path(r['file']).name}: theta_in {r['theta_in_deg']:5.1f} phi_in {r['phi_in_deg']:5.1f}: "
