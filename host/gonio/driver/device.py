@@ -8,6 +8,7 @@ call from the notifier thread would deadlock, REFERENCE.md 6).
 """
 from __future__ import annotations
 
+import collections
 import configparser
 import dataclasses
 import hashlib
@@ -50,6 +51,14 @@ TAU_TOLERANCE = 1.05
 # but may compute for longer than that in wall time (optics tables on first use, two
 # runs sharing the cores), which aborted runs with "no SDO answer" under load
 SIMULATED_SDO_TIMEOUT_S = 10.0
+# The device's heartbeat counts as missing when none has come for this many of its
+# producer periods (0x1017).  On the in-process simulator the heartbeat's age is measured
+# in the rig's virtual time; on any other bus in wall-clock time, against the period the
+# heartbeats actually arrive at (a paced simulator or a slow adapter may stretch it).
+HEARTBEAT_MARGIN = 3.0
+# how often a wait looks at the heartbeat when nothing else wakes it (wall clock)
+HEALTH_POLL_S = 0.2
+BOOT_UP, OPERATIONAL = 0x00, 0x05
 
 
 class DeviceError(RuntimeError):
@@ -81,8 +90,12 @@ class RigListener(can.Listener):
         self.collecting: dict[int, list[bytes]] | None = None
         self.emergencies: list[Emergency] = []
         self.last_heartbeat: tuple[float, int] | None = None  # (timestamp, state)
+        self.heartbeat_arrivals: collections.deque[float] = collections.deque(maxlen=8)  # time.monotonic()
         self.boot_ups: list[float] = []
         self.last_timestamp = 0.0
+        # health(what, first_emergency) -> None, called by wait() under the lock; raises
+        # DeviceError when the device cannot be what the wait is waiting for (Device sets it)
+        self.health = None
 
     def on_message_received(self, msg: can.Message) -> None:
         cid, data = msg.arbitration_id, bytes(msg.data)
@@ -99,7 +112,8 @@ class RigListener(can.Listener):
                 self.sweep_states.append((data[0], data[1] | data[2] << 8, struct.unpack_from("<I", data, 3)[0]))
             elif cid == 0x700 + n and len(data) == 1:
                 self.last_heartbeat = (msg.timestamp, data[0])
-                if data[0] == 0:
+                self.heartbeat_arrivals.append(time.monotonic())
+                if data[0] == BOOT_UP:
                     self.boot_ups.append(msg.timestamp)
             elif cid == 0x080 + n and len(data) == 8:
                 code = data[0] | data[1] << 8
@@ -109,17 +123,22 @@ class RigListener(can.Listener):
             self.cond.notify_all()
 
     def wait(self, predicate, timeout_s: float, what: str):
-        """Waits (wall clock) until predicate() is true under the lock; returns its value."""
+        """Waits (wall clock) until predicate() is true under the lock; returns its value.
+        Fails early, by cause, when the device restarts, falls silent or reports a fatal
+        emergency meanwhile (the health check Device installs)."""
         end = time.monotonic() + timeout_s
         with self.cond:
+            first_emergency = len(self.emergencies)
             while True:
                 v = predicate()
                 if v:
                     return v
+                if self.health is not None:
+                    self.health(what, first_emergency)
                 left = end - time.monotonic()
                 if left <= 0:
                     raise DeviceError(f"timed out after {timeout_s:.1f} s waiting for {what}")
-                self.cond.wait(left)
+                self.cond.wait(min(left, HEALTH_POLL_S) if self.health is not None else left)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -186,6 +205,9 @@ class Device:
         self.identity: Identity | None = None
         self._hb_task = None
         self.scales: dict[int, Fraction] = {}
+        self.producer_heartbeat_s = 0.0   # the device's heartbeat period (0x1017), 0: none
+        self._boot_ups_before = 0         # boot-ups seen before the node was started
+        self._watch_from = 0.0            # the heartbeat's age counts from here at the latest
 
     # -- connection ---------------------------------------------------------------------
     def connect(self, start: bool = True) -> Identity:
@@ -244,12 +266,74 @@ class Device:
         return ident
 
     def start(self) -> None:
-        """Host heartbeat, device consumer, statusword PDO, NMT start."""
+        """Host heartbeat, device consumer, statusword PDO, NMT start; from here on every
+        wait on the device watches its heartbeat and boot-ups (check_health)."""
         self._hb_task = self.network.send_periodic(0x700 + self.host_id, [0x05], self.heartbeat_s)
         self.write(0x1016, 1, (self.host_id << 16) | round(self.consumer_timeout_s * 1000))
         self.write(0x1802, 1, 0x380 + self.node_id)   # statuswords on change (disabled by default)
         self.configure_settling()
+        self.producer_heartbeat_s = self.read(0x1017, 0) / 1000.0
+        with self.listener.cond:
+            self._boot_ups_before = len(self.listener.boot_ups)
+            self._watch_from = self._heartbeat_clock()
+            self.listener.health = self._health
         self.node.nmt.state = "OPERATIONAL"
+
+    # -- the device's heartbeat and boot-ups -----------------------------------------------
+    def _virtual_now_s(self) -> float | None:
+        """The in-process simulator's virtual time (the time stamps of its frames), else None."""
+        rig = self.simulated_rig
+        now_us = getattr(rig, "now_us", None) if rig is not None else None
+        return None if now_us is None else now_us * 1e-6
+
+    def _heartbeat_clock(self) -> float:
+        """Now, in the clock heartbeat ages are measured in: the rig's virtual time on the
+        in-process simulator (its clock stops while it is idle), else wall-clock time."""
+        v = self._virtual_now_s()
+        return time.monotonic() if v is None else v
+
+    def heartbeat_age_s(self) -> tuple[float, float] | None:
+        """(seconds since the device's last heartbeat, the period it is expected at), or
+        None when the device produces none.  Call with the listener's lock held."""
+        if self.producer_heartbeat_s <= 0:
+            return None
+        L = self.listener
+        now = self._virtual_now_s()
+        if now is not None:
+            last = L.last_heartbeat[0] if L.last_heartbeat else self._watch_from
+            period = self.producer_heartbeat_s
+        else:
+            now = time.monotonic()
+            last = L.heartbeat_arrivals[-1] if L.heartbeat_arrivals else self._watch_from
+            gaps = sorted(b - a for a, b in zip(list(L.heartbeat_arrivals), list(L.heartbeat_arrivals)[1:]))
+            period = max(self.producer_heartbeat_s, gaps[len(gaps) // 2] if gaps else 0.0)
+        return now - max(last, self._watch_from), period
+
+    def check_health(self, what: str = "", first_emergency: int | None = None) -> None:
+        """Raises DeviceError when the controller restarted since start(), when its
+        heartbeat has been missing for more than HEARTBEAT_MARGIN periods, or (with
+        first_emergency) when an emergency the run cannot go on from came since that index."""
+        L = self.listener
+        during = f" (while waiting for {what})" if what else ""
+        with L.cond:
+            if len(L.boot_ups) > self._boot_ups_before:
+                t = L.boot_ups[self._boot_ups_before]
+                raise DeviceError(f"the controller restarted (boot-up seen at {t:.3f} s of rig time){during}; "
+                                  f"its axes lost their position: home them again (a new run) before measuring")
+            if first_emergency is not None:
+                for e in L.emergencies[first_emergency:]:
+                    if e.code in FATAL_EMCY:
+                        raise DeviceError(f"the controller reported {e.describe()}{during}")
+            age = self.heartbeat_age_s()
+            if age is not None and age[0] > HEARTBEAT_MARGIN * age[1]:
+                last = (f"; its last one came at {L.last_heartbeat[0]:.3f} s of rig time" if L.last_heartbeat
+                        else "; none has come since the node was started")
+                raise DeviceError(f"the controller's heartbeat is missing: none for {age[0]:.1f} s, it is sent "
+                                  f"every {age[1]:.1f} s (0x1017){last}{during}; is the device powered and on "
+                                  f"the bus?")
+
+    def _health(self, what: str, first_emergency: int) -> None:
+        self.check_health(what, first_emergency)
 
     def configure_settling(self, residual: float = SETTLING_RESIDUAL) -> list[int]:
         """Sets each stage's settling time (0x2123) long enough for the switching transient
@@ -269,6 +353,8 @@ class Device:
     def close(self) -> None:
         if self.network is None:
             return
+        with self.listener.cond:
+            self.listener.health = None
         try:
             if self._hb_task is not None:
                 self._hb_task.stop()
@@ -323,6 +409,8 @@ class Device:
         for e in new:
             if e.code in FATAL_EMCY:
                 raise DeviceError(f"the controller reported {e.describe()}")
+        if self.listener.health is not None:   # a restart or a silent device is as fatal
+            self.check_health()
         return new
 
     @property

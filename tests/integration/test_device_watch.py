@@ -1,0 +1,85 @@
+"""The device's heartbeat, boot-ups and emergencies are watched during every wait on it:
+a controller that restarted, fell silent or reported a fatal emergency in the middle of
+a move or a sweep fails the wait at once, by cause -- not, a minute later, as a generic
+time-out.  On the simulated bus, with the simulator's faults (gonio_sim.faults)."""
+import time
+
+import pytest
+
+from gonio.driver.acquisition import run_sweep
+from gonio.driver.axes import all_axes
+from gonio.driver.bus_uri import parse_bus_uri
+from gonio.driver.device import HEARTBEAT_MARGIN, Device, DeviceError
+
+
+@pytest.fixture
+def device():
+    dev = Device(parse_bus_uri("sim"))
+    dev.connect()
+    try:
+        yield dev
+    finally:
+        dev.close()
+
+
+def _homed_elevation(dev):
+    a = all_axes(dev)[4]
+    a.enable()
+    a.home()
+    return a
+
+
+def test_a_controller_that_restarts_mid_move_fails_the_wait_naming_the_restart(device):
+    a = _homed_elevation(device)
+    rig = device.simulated_rig
+    rig.schedule_fault("node_reset", at_s=rig.now_us / 1e6 + 0.5)     # brown-out during the move
+    t0 = time.monotonic()
+    with pytest.raises(DeviceError) as e:
+        a.move_to_deg(80.0)                                           # ~3 s of rig time
+    msg = str(e.value)
+    assert "the controller restarted (boot-up seen at" in msg and "its axes lost their position" in msg, msg
+    assert "axis 4" in msg, "the wait that failed is named"
+    assert time.monotonic() - t0 < 10.0, "found at once, not after the 120-s time-out"
+    with pytest.raises(DeviceError, match="the controller restarted"):
+        device.check_faults()                                         # and between waits too
+
+
+def test_a_silent_controller_fails_the_sweep_with_its_missing_heartbeat(device):
+    _homed_elevation(device)
+    rig = device.simulated_rig
+    assert device.producer_heartbeat_s == 1.0                         # 0x1017 default, 1000 ms
+    # the adapter loses everything the device sends from 1 s into a 20-s sweep on
+    rig.schedule_fault("drop_to_host", at_s=rig.now_us / 1e6 + 1.0, count=10**7)
+    scale = float(device.scales[4])
+    t0 = time.monotonic()
+    with pytest.raises(DeviceError) as e:
+        run_sweep(device, 4, round(-50 * scale), round(50 * scale), round(5 * scale), 200)
+    msg = str(e.value)
+    assert "the controller's heartbeat is missing" in msg and "every 1.0 s (0x1017)" in msg, msg
+    assert "while waiting for the end of sweep" in msg, msg
+    # the simulated clock runs faster than the wall clock the wait looks at it by, so the
+    # age is past the margin by some seconds -- but well before the sweep would have ended
+    age = float(msg.split("none for ")[1].split(" s")[0])
+    assert HEARTBEAT_MARGIN < age < 15.0, msg
+    assert time.monotonic() - t0 < 20.0
+    rig.schedule_fault("drop_to_host", count=0)                       # the adapter works again
+
+
+def test_a_fatal_emergency_fails_the_wait_it_arrives_in(device):
+    _homed_elevation(device)
+    rig = device.simulated_rig
+    rig.schedule_fault("interlock", at_s=rig.now_us / 1e6 + 2.0, closed=False)
+    scale = float(device.scales[4])
+    with pytest.raises(DeviceError) as e:
+        run_sweep(device, 4, round(-50 * scale), round(50 * scale), round(5 * scale), 200)
+    msg = str(e.value)
+    assert "EMCY 0x9000 (safety interlock open)" in msg and "while waiting for the end of sweep" in msg, msg
+
+
+def test_an_ordinary_run_is_not_disturbed_by_the_watch(device):
+    a = _homed_elevation(device)
+    scale = float(device.scales[4])
+    r = run_sweep(device, 4, round(-40 * scale), round(40 * scale), round(10 * scale), 500)   # 8 s of rig time
+    assert r.missing == 0
+    a.move_to_deg(0.0)
+    device.check_faults()
