@@ -1,9 +1,11 @@
 """`make demo`: the main job on the simulated rig, end to end.
 
-Measures aerogel at theta_in 0, 30 and 60 deg and honeycomb at 0 and 10 deg (the two
-runs in parallel, one per core; on the simulated rig refine spent 9,810 s of rig time and
-14 min of wall time resolving the honeycomb's ring at 0, 15 and 30 deg -- the ring's
-length grows with theta_in -- too long for a demo), reduces them, integrates tau_dh +- sigma, fits the aerogel with the
+Measures aerogel at theta_in 0, 30 and 60 deg and honeycomb at 0 and 30 deg (the two
+runs in parallel, one per core).  Honeycomb at 60 deg is left out: its ring of directions
+at theta_out 60 is long and thin, and refine resolves it to its 3e-3 target in about
+7,300 s of rig time (strategy lab, 2026-12-18), more than the whole demo may take; the
+ring at 30 deg takes about 2,100 s.  Then it reduces them, integrates tau_dh +- sigma,
+fits the aerogel with the
 two-stage cosgauss model, writes every export, draws the plots, and writes
 demo-output/summary.md with each tau_dh beside the simulator's truth.  The truth comes
 from `gonio-sim truth --json`: the host never imports the simulator.
@@ -25,7 +27,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 SAMPLES = {  # sample -> (strategy, extra arguments, incidences): aerogel is smooth, honeycomb a sharp ring
     "aerogel": ("uniform", ["--spacing", "8"], "0,30,60"),
-    "honeycomb": ("refine", [], "0,10"),
+    "honeycomb": ("refine", [], "0,30"),
 }
 
 
