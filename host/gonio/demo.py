@@ -21,6 +21,7 @@ import shutil
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -47,6 +48,63 @@ def truth(sample: str, theta_in: float) -> dict:
     return json.loads(out.stdout)
 
 
+def run_logged(cmd: list[str], log: Path) -> None:
+    with open(log, "a") as f:
+        rc = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT).returncode
+    if rc != 0:
+        print(log.read_text()[-3000:])
+        raise SystemExit(f"{' '.join(cmd[2:4])} failed (exit {rc}); see {log}")
+
+
+def pipeline(out: Path, k: int, sample: str, thetas: str) -> dict:
+    """One sample from measurement to files: measure, reduce, integrate, plot, export (and
+    for aerogel fit and the simulation files).  The two samples' pipelines run side by
+    side, so the aerogel's fit and exports overlap the honeycomb's longer measurement."""
+    strategy, extra, _ = SAMPLES[sample]
+    log, raw, red = out / f"{sample}.log", out / f"{sample}_raw.h5", out / f"{sample}.h5"
+    stages = {}
+    t = time.monotonic()
+    run_logged([sys.executable, "-m", "gonio.cli", "measure", "--sample", sample, "--theta-in", thetas,
+                "--strategy", strategy, "--seed", str(k + 1), "-o", str(raw), *extra], log)
+    stages["measure"] = time.monotonic() - t
+    with __import__("h5py").File(raw, "r") as f:
+        rig_s = float(f.attrs["rig_time_s"])
+    print(f"   {sample}: measured, {rig_s:.0f} s of rig time ({strategy} strategy) in {stages['measure']:.0f} s wall")
+    t = time.monotonic()
+    points = {inc["theta_in_deg"]: inc["points"] for inc in gonio("reduce", str(raw), "-o", str(red))["incidences"]}
+    stages["reduce"] = time.monotonic() - t
+    t = time.monotonic()
+    integrated = gonio("integrate", str(red))["incidences"]
+    stages["integrate"] = time.monotonic() - t
+    t = time.monotonic()
+    gonio("plot", str(red), "-o", str(out / "plots" / sample), capture=False)
+    gonio("export", str(red), "--format", "csv", "-o", str(out / "exports" / f"{sample}.csv"))
+    gonio("export", str(red), "--format", "pabopto", "-o", str(out / "exports" / f"{sample}_pabopto"))
+    stages["plot and export"] = time.monotonic() - t
+    exports = {}
+    if sample == "aerogel":
+        # the aerogel's model and the files simulation programs read
+        t = time.monotonic()
+        fit = out / "aerogel_fit.json"
+        gonio("fit", str(red), "--model", "cosgauss", "-o", str(fit))
+        gonio("plot", str(red), "--fit", str(fit), "-o", str(out / "plots" / "aerogel_fit"), capture=False)
+        for fmt, name in (("radiance-cal", "aerogel.cal"), ("klems-xml", "aerogel_klems.xml"),
+                          ("tensor-tree", "aerogel_ttree.xml"), ("directions", "aerogel_directions.txt")):
+            more = ["--theta-in", "30"] if fmt == "directions" else []
+            exports[fmt] = gonio("export", "--format", fmt, "--fit", str(fit), "-o", str(out / "exports" / name),
+                                 *more)
+        stages["fit and simulation files"] = time.monotonic() - t
+    rows = []
+    for inc in integrated:
+        tr = truth(sample, inc["theta_in_deg"])
+        z = (inc["tau_dh"] - tr["tau_dh"]) / inc["sigma"] if inc["sigma"] > 0 else float("inf")
+        rows.append({"sample": sample, "theta_in_deg": inc["theta_in_deg"], "points": points[inc["theta_in_deg"]],
+                     "tau_dh": inc["tau_dh"],
+                     "sigma": inc["sigma"], "truth": tr["tau_dh"], "error": inc["tau_dh"] - tr["tau_dh"], "z": z,
+                     "budget": inc["budget"]})
+    return {"rows": rows, "rig_time_s": rig_s, "stages_wall_s": stages, "exports": exports}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="demo-output")
@@ -60,54 +118,13 @@ def main(argv=None) -> int:
     plan = {s: ("30" if args.quick else th) for s, (_, _, th) in SAMPLES.items()}
     print("== SIMULATED RIG (gonio_sim): measuring " + ", ".join(f"{s} at theta_in {plan[s]} deg" for s in SAMPLES)
           + ", in parallel")
-    procs = {}
-    for k, (sample, (strategy, extra, _)) in enumerate(SAMPLES.items()):
-        thetas = plan[sample]
-        log = open(out / f"{sample}_measure.log", "w")
-        cmd = [sys.executable, "-m", "gonio.cli", "measure", "--sample", sample, "--theta-in", thetas,
-               "--strategy", strategy, "--seed", str(k + 1), "-o", str(out / f"{sample}_raw.h5"), *extra]
-        procs[sample] = (subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT), log)
-    measured = {}
-    for sample, (p, log) in procs.items():
-        rc = p.wait()
-        log.close()
-        if rc != 0:
-            print((out / f"{sample}_measure.log").read_text()[-3000:])
-            raise SystemExit(f"measuring {sample} failed (exit {rc}); see {out / f'{sample}_measure.log'}")
-        with __import__("h5py").File(out / f"{sample}_raw.h5", "r") as f:
-            measured[sample] = float(f.attrs["rig_time_s"])
-        print(f"   {sample}: {measured[sample]:.0f} s of rig time ({SAMPLES[sample][0]} strategy)")
-    print(f"   measured in {time.monotonic() - t0:.0f} s wall")
-
-    rows = []
-    for sample in SAMPLES:
-        red = out / f"{sample}.h5"
-        t = time.monotonic()
-        res = gonio("reduce", str(out / f"{sample}_raw.h5"), "-o", str(red))
-        cpu = time.monotonic() - t
-        for inc in res["incidences"]:
-            tr = truth(sample, inc["theta_in_deg"])
-            z = (inc["tau_dh"] - tr["tau_dh"]) / inc["sigma"] if inc["sigma"] > 0 else float("inf")
-            rows.append({"sample": sample, "theta_in_deg": inc["theta_in_deg"], "points": inc["points"],
-                         "tau_dh": inc["tau_dh"], "sigma": inc["sigma"], "truth": tr["tau_dh"],
-                         "error": inc["tau_dh"] - tr["tau_dh"], "z": z,
-                         "budget": inc["budget"], "reduce_wall_s": cpu})
-        cal = res["calibration"]
-        rows[-1]["calibration"] = cal
-        gonio("plot", str(red), "-o", str(out / "plots" / sample), capture=False)
-        gonio("export", str(red), "--format", "csv", "-o", str(out / "exports" / f"{sample}.csv"))
-        gonio("export", str(red), "--format", "pabopto", "-o", str(out / "exports" / f"{sample}_pabopto"))
-
-    # the aerogel's model and the files simulation programs read
-    fit = out / "aerogel_fit.json"
-    gonio("fit", str(out / "aerogel.h5"), "--model", "cosgauss", "-o", str(fit))
-    gonio("plot", str(out / "aerogel.h5"), "--fit", str(fit), "-o", str(out / "plots" / "aerogel_fit"), capture=False)
-    exports = {}
-    for fmt, name in (("radiance-cal", "aerogel.cal"), ("klems-xml", "aerogel_klems.xml"),
-                      ("tensor-tree", "aerogel_ttree.xml"), ("directions", "aerogel_directions.txt")):
-        extra = ["--theta-in", "30"] if fmt == "directions" else []
-        exports[fmt] = gonio("export", "--format", fmt, "--fit", str(fit), "-o", str(out / "exports" / name),
-                             *extra)
+    with ThreadPoolExecutor(max_workers=len(SAMPLES)) as pool:
+        futures = {s: pool.submit(pipeline, out, k, s, plan[s]) for k, s in enumerate(SAMPLES)}
+        done = {s: f.result() for s, f in futures.items()}
+    rows = [r for d in done.values() for r in d["rows"]]
+    measured = {s: d["rig_time_s"] for s, d in done.items()}
+    exports = {k: v for d in done.values() for k, v in d["exports"].items()}
+    stages = {s: d["stages_wall_s"] for s, d in done.items()}
 
     lines = ["# gonio demo: measured on the SIMULATED rig, beside the simulator's truth", "",
              f"Wall time {time.monotonic() - t0:.0f} s.  tau_dh is the direct-hemispherical transmittance; "
@@ -118,11 +135,15 @@ def main(argv=None) -> int:
         lines.append(f"| {r['sample']} | {r['theta_in_deg']:g} | {r['points']} | {r['tau_dh']:.5f} | {r['sigma']:.5f} "
                      f"| {r['truth']:.5f} | {r['error']:+.5f} | {r['z']:+.2f} |")
     lines += ["", "Rig time: " + ", ".join(f"{s} {t:.0f} s" for s, t in measured.items()) + ".", "",
+              "Wall time by stage (the two samples side by side): " + "; ".join(
+                  f"{s}: " + ", ".join(f"{k} {v:.0f} s" for k, v in st.items()) for s, st in stages.items()) + ".",
+              "",
               "Files: raw (`*_raw.h5`) and reduced (`*.h5`) data, `aerogel_fit.json`, exports in `exports/` "
               "(Radiance function file, Klems and tensor-tree BSDF XML, pab-opto files, CSV, a direction list), "
               "plots in `plots/`."]
     (out / "summary.md").write_text("\n".join(lines) + "\n")
-    (out / "summary.json").write_text(json.dumps({"rows": rows, "rig_time_s": measured, "exports": exports},
+    (out / "summary.json").write_text(json.dumps({"rows": rows, "rig_time_s": measured, "exports": exports,
+                                                  "stages_wall_s": stages, "wall_s": time.monotonic() - t0},
                                                  indent=1, default=str))
     print("\n".join(lines))
     return 0

@@ -8,6 +8,7 @@ soon as it completes; an interrupted run keeps what it measured.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 
@@ -26,7 +27,7 @@ from .reduce.reference import beam_center, beam_extent_deg
 from .reduce.samples import sweep_samples
 from .scan import peak_block
 from .scan.detector_space import Frame
-from .scan.plan import Plan
+from .scan.plan import Plan, PlanError, validate
 from .scan.standard import (FINDER_HALF_WIDTH_DEG, dark_plan, lag_calibration_plan, reference_finder_plan,
                             reference_plan)
 from .scan.strategy import Incidence, Strategy
@@ -239,6 +240,77 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
         operator.insert_sample(options.sample_name)
         for k, theta in enumerate(options.theta_in_deg):
             rot, swivel = axes_for_incidence(theta, options.phi_in_deg)
+class Replay(Strategy):
+    """A saved plan (gonio plan -o plan.json, Plan.load) run again: per incidence its
+    measuring sweeps, in their order.  Its dark, reference and calibration sweeps, if it
+    has any (a plan as executed), are left out: every run measures its own."""
+
+    def __init__(self, plan: Plan, source: str = "plan"):
+        self.plan, self.source = plan, source
+        self.name = f"replay:{plan.strategy or 'plan'}"
+        self.left_out = sum(1 for s in plan.sweeps if s.kind != "measure")
+
+    def sweeps_of(self, k: int) -> list:
+        return [s for s in self.plan.sweeps if s.kind == "measure" and s.incidence == k]
+
+    def check(self, kinematics: dict, max_rate_hz: int) -> None:
+        """Refuses, by sweep and by what is wrong, a plan this rig cannot run or whose
+        sweeps do not stand the sample where their incidence says (PlanError)."""
+        src, plan = self.source, self.plan
+        if not plan.incidences:
+            raise PlanError(f"{src}: lists no incidences")
+        phis = sorted({float(p) for _, p in plan.incidences})
+        if len(phis) > 1:
+            raise PlanError(f"{src}: its incidences have phi_in {', '.join(f'{p:g}' for p in phis)} deg; "
+                            f"a run measures one phi_in (split the plan)")
+        turns = [axes_for_incidence(float(t), float(p)) for t, p in plan.incidences]
+        for i, s in enumerate(plan.sweeps):
+            if s.kind != "measure":
+                continue
+            if s.incidence is None or not 0 <= s.incidence < len(plan.incidences):
+                raise PlanError(f"{src}: sweep {i} ({s.tag or s.kind}) belongs to incidence {s.incidence}; the plan "
+                                f"has incidences 0..{len(plan.incidences) - 1}")
+            rot, swivel = turns[s.incidence]
+            for axis, want in ((1, rot), (2, swivel)):
+                have = s.fixed.get(axis)
+                if have is None or abs(have - want) > 1e-6:
+                    raise PlanError(f"{src}: sweep {i} ({s.tag or s.kind}) stands axis {axis} at "
+                                    f"{'nothing' if have is None else f'{have:g} deg'}, but its incidence "
+                                    f"{s.incidence} (theta_in {plan.incidences[s.incidence][0]:g}, phi_in "
+                                    f"{plan.incidences[s.incidence][1]:g} deg) needs {want:g} deg")
+            if s.rate_hz > max_rate_hz:
+                raise PlanError(f"{src}: sweep {i} ({s.tag or s.kind}) samples at {s.rate_hz} Hz, more than the bus "
+                                f"carries ({max_rate_hz} Hz)")
+        for k in range(len(plan.incidences)):
+            if not self.sweeps_of(k):
+                raise PlanError(f"{src}: incidence {k} has no measuring sweep")
+        try:
+            validate(plan, kinematics)   # every sweep, so that the numbers are the file's
+        except PlanError as e:
+            raise PlanError(f"{src}: {e}") from e
+
+    def plans(self, inc: Incidence):
+        yield Plan(self.sweeps_of(inc.index), [(inc.theta_in_deg, inc.phi_in_deg)], self.plan.strategy,
+                   self.plan.parameters)
+
+
+def planned(strategy: Strategy, options: MeasureOptions) -> Plan:
+    """The run's plan as known before it starts: a replayed plan whole, else each
+    incidence's first stage (adaptive strategies refine from the data; a copy of the
+    strategy is asked, so the run's own keeps no trace of it)."""
+    incidences = [(t, options.phi_in_deg) for t in options.theta_in_deg]
+    if isinstance(strategy, Replay):
+        return Plan([s for s in strategy.plan.sweeps if s.kind == "measure"], incidences, strategy.plan.strategy,
+                    strategy.plan.parameters)
+    probe, sweeps, params = copy.deepcopy(strategy), [], {}
+    for k, (t, p) in enumerate(incidences):
+        rot, swivel = axes_for_incidence(t, p)
+        first = next(probe.plans(Incidence(k, t, p, rot, swivel)))
+        sweeps += first.sweeps
+        params = first.parameters
+    return Plan(sweeps, incidences, strategy.name, params)
+
+
             inc = Incidence(k, theta, options.phi_in_deg, rot, swivel)
             group = writer.incidence_group(k)
             writer.set_attrs(group, theta_in_deg=theta, phi_in_deg=options.phi_in_deg, rotation_deg=rot,
@@ -249,11 +321,19 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
             plan = next(gen)
             while plan is not None:
                 ex.run(plan, group_of=lambda s, g=group: g)
+    if isinstance(strategy, Replay):   # the saved plan against this rig, before anything moves
+        strategy.check({n: a.kinematics() for n, a in axes.items()}, max_sample_rate_hz(dev))
+    start_plan = planned(strategy, options)
                 with RawRun(out_path) as run:
                     look = quick_look(run, cal, group)
                 try:
+    if isinstance(strategy, Replay):
+        meta["replayed_plan"] = strategy.source
                     plan = gen.send(look)
                 except StopIteration:
+        # the plan as known now, so that an interrupted run has it; replaced by the plan
+        # as executed at the end (plan_status says which the file holds)
+        writer.set_attrs(None, plan=json.loads(start_plan.to_json()), plan_status="planned")
                     plan = None
             if options.peak_block:
                 _measure_peak_block(ex, writer, out_path, cal, group, inc, options, say)
@@ -264,7 +344,8 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
             closing.sweeps = [dataclasses.replace(s, tag="closing:" + s.tag) for s in closing.sweeps]
             _reference_raster(ex, writer, out_path, closing, scales, say, "closing reference")
         executed = Plan(ex.executed, [(t, options.phi_in_deg) for t in options.theta_in_deg], strategy.name)
-        writer.set_attrs(None, plan=json.loads(executed.to_json()), rig_time_s=dev.rig_time_s())
+        writer.set_attrs(None, plan=json.loads(executed.to_json()), plan_status="executed",
+                         rig_time_s=dev.rig_time_s())
         set_shutter(dev, False)
         say(f"done: {len(ex.executed)} sweeps, {dev.rig_time_s():.1f} s of rig time")
     finally:
