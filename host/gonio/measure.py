@@ -186,60 +186,6 @@ def _measure_peak_block(ex: Executor, writer: RawWriter, out_path, cal: Calibrat
     writer.set_attrs(group, peak_block=record)
 
 
-def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, progress=None, say=print,
-            operator: Operator | None = None) -> str:
-    """Runs a whole measurement on a connected device; returns the raw file's path."""
-    if options.rate_hz > max_sample_rate_hz(dev):
-        raise DeviceError(f"sample rate {options.rate_hz} Hz is more than the bus carries "
-                          f"({max_sample_rate_hz(dev)} Hz)")
-    for t in options.theta_in_deg:
-        axes_for_incidence(t, options.phi_in_deg)  # bad incidences fail before anything moves
-    operator = operator or Operator(dev, say)
-    axes = all_axes(dev)
-    meta = device_metadata(dev) | {"sample_name": options.sample_name, "operator_notes": options.notes,
-                                   "strategy": strategy.name, "theta_in_deg": options.theta_in_deg,
-                                   "phi_in_deg": options.phi_in_deg, "rate_hz": options.rate_hz}
-    writer = RawWriter(out_path, meta)
-    try:
-        ex = Executor(dev, writer, progress)
-        writer.set_attrs(None, kinematics={n: dataclasses.asdict(k) | {"increments_per_degree": str(
-            k.increments_per_degree)} for n, k in ex.kinematics.items()})
-        for n, a in axes.items():
-            a.enable()
-            say(f"axis {n} ({a.name}) homed at {a.to_degrees(a.home()):.4f} deg")
-
-        say("dark: shutter closed, 8 gain stages at 2 detector positions")
-        ex.run(dark_plan(options.rate_hz))
-
-        operator.remove_sample()
-        say("reference beam: finding it, then a raster over it")
-        ex.run(reference_finder_plan(options.rate_hz))
-        writer.f.flush()
-        with RawRun(out_path) as run:  # a second reader of the flushed file
-            electronics = Electronics.from_metadata(run.attr("electronics"))
-            scales = {n: float(s) for n, s in dev.scales.items()}
-            dark = dark_from_sweeps(run.sweeps("dark"))
-            finder = [sweep_samples(g, electronics, dark, scales, None) for g in run.sweeps("reference")]
-        caz, cel, peak = beam_center(finder)
-        half_width = raster_half_width_deg(beam_extent_deg(finder, caz, cel), writer, say)
-        say(f"beam found at azimuth {caz:.3f}, elevation {cel:.3f} deg, peak {peak:.3e} A; "
-            f"raster +-{half_width:.2f} deg")
-        _reference_raster(ex, writer, out_path, reference_plan(caz, cel, options.rate_hz, half_width_deg=half_width),
-                          scales, say, "reference")
-        if options.lag_calibration:
-            ex.run(lag_calibration_plan(caz, cel, rate_hz=options.rate_hz))
-        with RawRun(out_path) as run:
-            cal = _calibrate_live(run)
-        writer.set_attrs("reference", **{"summary": cal.summary()})
-        say(f"reference: Sigma = {cal.reference.sigma_a_sr:.4e} A sr (+- {100 * cal.reference.sigma_rel_uncertainty:.3f} %),"
-            f" detector offsets az {cal.offsets.azimuth_deg:+.4f} el {cal.offsets.elevation_deg:+.4f} deg")
-        for c in cal.lag_checks:
-            say(f"  registration at {c.velocity_deg_s:g} deg/s: up-down {c.offset_raw_deg * 1e3:+.2f} mdeg raw, "
-                f"{c.offset_deg * 1e3:+.2f} mdeg compensated (stages {list(c.stages)})")
-
-        operator.insert_sample(options.sample_name)
-        for k, theta in enumerate(options.theta_in_deg):
-            rot, swivel = axes_for_incidence(theta, options.phi_in_deg)
 class Replay(Strategy):
     """A saved plan (gonio plan -o plan.json, Plan.load) run again: per incidence its
     measuring sweeps, in their order.  Its dark, reference and calibration sweeps, if it
@@ -311,6 +257,68 @@ def planned(strategy: Strategy, options: MeasureOptions) -> Plan:
     return Plan(sweeps, incidences, strategy.name, params)
 
 
+def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, progress=None, say=print,
+            operator: Operator | None = None) -> str:
+    """Runs a whole measurement on a connected device; returns the raw file's path."""
+    if options.rate_hz > max_sample_rate_hz(dev):
+        raise DeviceError(f"sample rate {options.rate_hz} Hz is more than the bus carries "
+                          f"({max_sample_rate_hz(dev)} Hz)")
+    for t in options.theta_in_deg:
+        axes_for_incidence(t, options.phi_in_deg)  # bad incidences fail before anything moves
+    operator = operator or Operator(dev, say)
+    axes = all_axes(dev)
+    if isinstance(strategy, Replay):   # the saved plan against this rig, before anything moves
+        strategy.check({n: a.kinematics() for n, a in axes.items()}, max_sample_rate_hz(dev))
+    start_plan = planned(strategy, options)
+    meta = device_metadata(dev) | {"sample_name": options.sample_name, "operator_notes": options.notes,
+                                   "strategy": strategy.name, "theta_in_deg": options.theta_in_deg,
+                                   "phi_in_deg": options.phi_in_deg, "rate_hz": options.rate_hz}
+    if isinstance(strategy, Replay):
+        meta["replayed_plan"] = strategy.source
+    writer = RawWriter(out_path, meta)
+    try:
+        # the plan as known now, so that an interrupted run has it; replaced by the plan
+        # as executed at the end (plan_status says which the file holds)
+        writer.set_attrs(None, plan=json.loads(start_plan.to_json()), plan_status="planned")
+        ex = Executor(dev, writer, progress)
+        writer.set_attrs(None, kinematics={n: dataclasses.asdict(k) | {"increments_per_degree": str(
+            k.increments_per_degree)} for n, k in ex.kinematics.items()})
+        for n, a in axes.items():
+            a.enable()
+            say(f"axis {n} ({a.name}) homed at {a.to_degrees(a.home()):.4f} deg")
+
+        say("dark: shutter closed, 8 gain stages at 2 detector positions")
+        ex.run(dark_plan(options.rate_hz))
+
+        operator.remove_sample()
+        say("reference beam: finding it, then a raster over it")
+        ex.run(reference_finder_plan(options.rate_hz))
+        writer.f.flush()
+        with RawRun(out_path) as run:  # a second reader of the flushed file
+            electronics = Electronics.from_metadata(run.attr("electronics"))
+            scales = {n: float(s) for n, s in dev.scales.items()}
+            dark = dark_from_sweeps(run.sweeps("dark"))
+            finder = [sweep_samples(g, electronics, dark, scales, None) for g in run.sweeps("reference")]
+        caz, cel, peak = beam_center(finder)
+        half_width = raster_half_width_deg(beam_extent_deg(finder, caz, cel), writer, say)
+        say(f"beam found at azimuth {caz:.3f}, elevation {cel:.3f} deg, peak {peak:.3e} A; "
+            f"raster +-{half_width:.2f} deg")
+        _reference_raster(ex, writer, out_path, reference_plan(caz, cel, options.rate_hz, half_width_deg=half_width),
+                          scales, say, "reference")
+        if options.lag_calibration:
+            ex.run(lag_calibration_plan(caz, cel, rate_hz=options.rate_hz))
+        with RawRun(out_path) as run:
+            cal = _calibrate_live(run)
+        writer.set_attrs("reference", **{"summary": cal.summary()})
+        say(f"reference: Sigma = {cal.reference.sigma_a_sr:.4e} A sr (+- {100 * cal.reference.sigma_rel_uncertainty:.3f} %),"
+            f" detector offsets az {cal.offsets.azimuth_deg:+.4f} el {cal.offsets.elevation_deg:+.4f} deg")
+        for c in cal.lag_checks:
+            say(f"  registration at {c.velocity_deg_s:g} deg/s: up-down {c.offset_raw_deg * 1e3:+.2f} mdeg raw, "
+                f"{c.offset_deg * 1e3:+.2f} mdeg compensated (stages {list(c.stages)})")
+
+        operator.insert_sample(options.sample_name)
+        for k, theta in enumerate(options.theta_in_deg):
+            rot, swivel = axes_for_incidence(theta, options.phi_in_deg)
             inc = Incidence(k, theta, options.phi_in_deg, rot, swivel)
             group = writer.incidence_group(k)
             writer.set_attrs(group, theta_in_deg=theta, phi_in_deg=options.phi_in_deg, rotation_deg=rot,
@@ -321,19 +329,11 @@ def planned(strategy: Strategy, options: MeasureOptions) -> Plan:
             plan = next(gen)
             while plan is not None:
                 ex.run(plan, group_of=lambda s, g=group: g)
-    if isinstance(strategy, Replay):   # the saved plan against this rig, before anything moves
-        strategy.check({n: a.kinematics() for n, a in axes.items()}, max_sample_rate_hz(dev))
-    start_plan = planned(strategy, options)
                 with RawRun(out_path) as run:
                     look = quick_look(run, cal, group)
                 try:
-    if isinstance(strategy, Replay):
-        meta["replayed_plan"] = strategy.source
                     plan = gen.send(look)
                 except StopIteration:
-        # the plan as known now, so that an interrupted run has it; replaced by the plan
-        # as executed at the end (plan_status says which the file holds)
-        writer.set_attrs(None, plan=json.loads(start_plan.to_json()), plan_status="planned")
                     plan = None
             if options.peak_block:
                 _measure_peak_block(ex, writer, out_path, cal, group, inc, options, say)
