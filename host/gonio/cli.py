@@ -161,11 +161,10 @@ def cmd_plan(args) -> int:
         gen = strategy.plans(Incidence(k, t, args.phi_in, rot, sw))
         plans.append(next(gen))  # adaptive strategies refine from data: only their first stage is known
     total = sum(estimate_cost(p, kin).total_s for p in plans)
-    if args.output:
-        merged = plans[0]
-        for p in plans[1:]:
-            merged = merged + p
-        merged.save(args.output)
+    if args.output:   # one plan with every incidence (gonio measure --plan replays it)
+        from .scan.plan import Plan
+        Plan([s for p in plans for s in p.sweeps], [(t, args.phi_in) for t in thetas], plans[0].strategy,
+             plans[0].parameters).save(args.output)
     data = {"strategy": strategy.name, "incidences": thetas, "sweeps": sum(len(p.sweeps) for p in plans),
             "samples": sum(s.samples for p in plans for s in p.sweeps), "rig_time_s": total,
             "note": "adaptive strategies: first stage only" if getattr(strategy, "adaptive", False) else ""}
@@ -174,17 +173,73 @@ def cmd_plan(args) -> int:
     return 0
 
 
+def load_plan(path: str):
+    """A saved plan (gonio plan -o), checked as data; a malformed file is refused naming
+    the file, the sweep and what is wrong (its fit to the rig is checked on the rig)."""
+    from .scan.plan import Plan, Sweep
+    try:
+        text = Path(path).read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise UsageError(f"--plan {path}: cannot read it as a text file ({e}); a plan is the JSON that "
+                         f"`gonio plan ... -o plan.json` writes") from e
+    try:
+        d = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise UsageError(f"--plan {path}: not JSON ({e}); a plan is the JSON that `gonio plan ... -o plan.json` "
+                         f"writes") from e
+    if not isinstance(d, dict) or d.get("format") != "gonio-plan/1":
+        fmt = d.get("format") if isinstance(d, dict) else type(d).__name__
+        raise UsageError(f"--plan {path}: format {fmt!r}, expected 'gonio-plan/1' (gonio plan -o plan.json)")
+    incs = d.get("incidences")
+    if not isinstance(incs, list) or not incs or not all(
+            isinstance(i, list) and len(i) == 2 and all(isinstance(v, (int, float)) for v in i) for i in incs):
+        raise UsageError(f"--plan {path}: 'incidences' is {incs!r}; expected a list of [theta_in, phi_in] "
+                         f"pairs in degrees")
+    sweeps = d.get("sweeps")
+    if not isinstance(sweeps, list) or not sweeps:
+        raise UsageError(f"--plan {path}: 'sweeps' is {sweeps!r}; expected a list of sweeps")
+    out = []
+    fields = {f.name for f in dataclasses.fields(Sweep)}
+    for i, sd in enumerate(sweeps):
+        if not isinstance(sd, dict):
+            raise UsageError(f"--plan {path}: sweep {i} is {sd!r}, not an object")
+        unknown, missing = sorted(set(sd) - fields), sorted({"axis", "start_deg", "end_deg", "velocity_deg_s"} - set(sd))
+        if unknown or missing:
+            raise UsageError(f"--plan {path}: sweep {i} " + "; ".join(
+                ([f"has unknown fields {unknown}"] if unknown else []) + ([f"lacks {missing}"] if missing else [])))
+        try:
+            out.append(Sweep.from_dict(sd))
+        except (TypeError, ValueError) as e:
+            raise UsageError(f"--plan {path}: sweep {i}: {e}") from e
+    return Plan(out, [(float(t), float(p)) for t, p in incs], str(d.get("strategy", "")), d.get("parameters") or {})
+
+
 def cmd_measure(args) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from .driver.device import Device
-    from .measure import MeasureOptions, measure
+    from .measure import MeasureOptions, Replay, measure
     console = _console(args)
-    thetas = _floats(args.theta_in, "--theta-in")
+    if args.plan:
+        given = [o for o, v in (("--theta-in", args.theta_in), ("--strategy", args.strategy),
+                                ("--spacing", args.spacing), ("--phi-in", args.phi_in)) if v is not None]
+        if given:
+            raise UsageError(f"--plan replays a saved plan, whose incidences and sweeps are given: "
+                             f"{', '.join(given)} cannot go with it")
+        plan = load_plan(args.plan)
+        strategy = Replay(plan, args.plan)
+        thetas = [t for t, _ in plan.incidences]
+        args.phi_in = plan.incidences[0][1]
+    elif args.theta_in is None:
+        raise UsageError("give --theta-in (e.g. 0,30,60), or --plan plan.json to replay a saved plan")
+    else:
+        thetas = _floats(args.theta_in, "--theta-in")
+        strategy = None
+    args.phi_in = 0.0 if args.phi_in is None else args.phi_in
     out = Path(args.output)
     if out.exists():
         raise UsageError(f"{out} exists; choose another name (nothing measured is overwritten)")
-    strategy = _strategy(args.strategy, args)
+    strategy = strategy or _strategy(args.strategy or "uniform", args)
     spec = _spec(args, {"sample": args.sample, "seed": args.seed})
     if not spec.simulated and args.seed is not None:
         raise UsageError("--seed is for the simulator (--bus sim); a real rig has no seed")
@@ -397,10 +452,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--axes", default="1,2,3,4")
     p.set_defaults(fn=cmd_home)
 
-    def scan_opts(p):
-        p.add_argument("--strategy", default="uniform", help="uniform, adaptive (the 1995 scheme) or refine")
-        p.add_argument("--theta-in", required=True, help="incidence angles in degrees, e.g. 0,30,60")
-        p.add_argument("--phi-in", type=float, default=0.0, help="incidence azimuth in degrees (default 0)")
+    def scan_opts(p, replay=False):
+        p.add_argument("--strategy", default=None if replay else "uniform",
+                       help="uniform (default), adaptive (the 1995 scheme) or refine")
+        p.add_argument("--theta-in", required=not replay, help="incidence angles in degrees, e.g. 0,30,60")
+        p.add_argument("--phi-in", type=float, default=None if replay else 0.0,
+                       help="incidence azimuth in degrees (default 0)")
         p.add_argument("--rate", type=int, help="samples per second (default: the strategy's own)")
         p.add_argument("--spacing", type=float, help="sweep spacing in degrees (uniform)")
 
@@ -409,7 +466,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="save the plan as JSON")
     p.set_defaults(fn=cmd_plan)
     p = common(sub.add_parser("measure", help="measure a sample"))
-    scan_opts(p)
+    scan_opts(p, replay=True)
+    p.add_argument("--plan", metavar="PLAN.json",
+                   help="replay a saved plan (gonio plan -o) instead of --strategy/--theta-in/--phi-in/--spacing")
     p.add_argument("--sample", required=True, help="sample name (with --bus sim: the simulated sample)")
     p.add_argument("--seed", type=int, help="simulator seed (with --bus sim)")
     p.add_argument("--notes", help="operator notes stored in the file")

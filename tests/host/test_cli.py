@@ -67,13 +67,15 @@ def test_status_of_the_simulated_rig_says_it_is_simulated():
 @pytest.fixture(scope="module")
 def lambert_run(tmp_path_factory):
     """A short measurement of the simulated Lambertian diffuser (truth tau_dh = 1) at
-    theta_in 0: its raw file, the reduced file, and the transmission side written as a
-    pab-opto file by another goniophotometer (full precision, one file)."""
+    theta_in 0, made by replaying a saved plan (gonio plan -o; gonio measure --plan): the
+    plan, its raw file, the reduced file, and the transmission side written as a pab-opto
+    file by another goniophotometer (full precision, one file)."""
     d = tmp_path_factory.mktemp("lambert")
-    raw, red = d / "run_raw.h5", d / "run.h5"
-    r = subprocess.run([sys.executable, "-m", "gonio.cli", "measure", "--strategy", "uniform", "--spacing", "30",
-                        "--theta-in", "0", "--sample", "lambert", "-o", str(raw)],
-                       capture_output=True, text=True, timeout=600)
+    plan, raw, red = d / "plan.json", d / "run_raw.h5", d / "run.h5"
+    r = gonio("plan", "--strategy", "uniform", "--spacing", "30", "--theta-in", "0", "-o", str(plan))
+    assert r.returncode == 0, r.stderr[-3000:]
+    r = subprocess.run([sys.executable, "-m", "gonio.cli", "measure", "--plan", str(plan), "--sample", "lambert",
+                        "-o", str(raw)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     r = gonio("reduce", str(raw), "-o", str(red), "--json")
     assert r.returncode == 0, r.stderr[-3000:]
@@ -86,7 +88,7 @@ def lambert_run(tmp_path_factory):
                  "#colorimetry: CIE-Y\n")
         for t, p, v in zip(inc.theta_out_deg[side], inc.phi_out_deg[side], inc.brtf[side]):
             fh.write(f"{float(t)!r} {float(p)!r} {float(v)!r}\n")
-    return {"raw": raw, "reduced": red, "pabopto": pab, "tau_reduced": inc.tau}
+    return {"plan": plan, "raw": raw, "reduced": red, "pabopto": pab, "tau_reduced": inc.tau}
 
 
 def integrate_json(*files):
@@ -140,3 +142,75 @@ def test_integrate_refuses_an_hdf5_file_of_another_kind(tmp_path):
     r = gonio("integrate", str(tmp_path / "other.h5"))
     assert r.returncode == 2, r.stderr
     assert "other.h5 is an HDF5 file of format 'someone-else/3'" in r.stderr and "gonio-raw/1" in r.stderr
+
+
+# -- gonio measure --plan: a saved plan replayed ---------------------------------------------
+
+def test_a_saved_plan_replays_sweep_for_sweep(lambert_run):
+    import h5py
+    saved = json.loads(lambert_run["plan"].read_text())
+    with h5py.File(lambert_run["raw"]) as f:
+        assert f.attrs["strategy"] == "replay:uniform" and f.attrs["plan_status"] == "executed"
+        executed = json.loads(f.attrs["plan"])
+        measured = [json.loads(f["incidence_00"][k].attrs["sweep"]) for k in sorted(f["incidence_00"])]
+    assert executed["incidences"] == saved["incidences"] == [[0.0, 0.0]]
+    assert [s for s in executed["sweeps"] if s["kind"] == "measure"] == saved["sweeps"] == measured
+
+
+def test_a_multi_incidence_plan_keeps_every_incidence(tmp_path):
+    r = gonio("plan", "--strategy", "uniform", "--spacing", "30", "--theta-in", "0,30", "-o", str(tmp_path / "p.json"))
+    assert r.returncode == 0, r.stderr
+    d = json.loads((tmp_path / "p.json").read_text())
+    assert d["incidences"] == [[0.0, 0.0], [30.0, 0.0]]
+    assert sorted({s["incidence"] for s in d["sweeps"]}) == [0, 1]
+
+
+def _edited_plan(tmp_path, edit):
+    r = gonio("plan", "--strategy", "uniform", "--spacing", "30", "--theta-in", "0,30", "-o", str(tmp_path / "p.json"))
+    assert r.returncode == 0, r.stderr
+    d = json.loads((tmp_path / "p.json").read_text())
+    edit(d)
+    (tmp_path / "bad.json").write_text(json.dumps(d))
+    return "bad.json"
+
+
+def _set(path, value):
+    def edit(d):
+        *head, last = path
+        for k in head:
+            d = d[k]
+        d[last] = value
+    return edit
+
+
+@pytest.mark.parametrize("edit, message", [
+    (_set(["sweeps", 2, "gain_stage"], 9), "bad.json: sweep 2: gain stage 9: expected 0..7"),
+    (_set(["sweeps", 2, "speed"], 9), "bad.json: sweep 2 has unknown fields ['speed']"),
+    (_set(["format"], "gonio-plan/0"), "format 'gonio-plan/0', expected 'gonio-plan/1'"),
+    (_set(["incidences"], [[0, 0, 1]]), "'incidences' is [[0, 0, 1]]; expected a list of [theta_in, phi_in]"),
+    (lambda d: d["sweeps"][1].pop("axis"), "bad.json: sweep 1 lacks ['axis']"),
+    # checked against the rig's kinematics, on the rig, before anything moves
+    (_set(["sweeps", 3, "velocity_deg_s"], 500.0), "bad.json: sweep 3 (uniform:3): 500.0 deg/s is faster than axis 4"),
+    (_set(["sweeps", 7, "fixed_deg", 1, 1], 20.0), "sweep 7 (uniform:1) stands axis 2 at 20 deg, but its incidence 1 "
+                                                   "(theta_in 30, phi_in 0 deg) needs 30 deg"),
+    (_set(["sweeps", 0, "fixed_deg", 2, 1], 200.0), "bad.json: sweep 0 (uniform:0): axis 3 at 200.000 deg is outside"),
+    (_set(["sweeps", 0, "incidence"], 5), "sweep 0 (uniform:0) belongs to incidence 5; the plan has incidences 0..1"),
+])
+def test_a_malformed_or_impossible_plan_is_refused_before_anything_moves(edit, message, tmp_path):
+    name = _edited_plan(tmp_path, edit)
+    r = subprocess.run([sys.executable, "-m", "gonio.cli", "measure", "--plan", name, "--sample", "lambert",
+                        "-o", "x.h5"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert message in r.stderr, r.stderr
+    assert "homed" not in r.stderr and not (tmp_path / "x.h5").exists(), "nothing moved, nothing written"
+
+
+def test_a_plan_that_is_not_json_or_comes_with_its_own_options_is_refused(tmp_path):
+    (tmp_path / "p.json").write_text('{"format": "gonio-plan/1", "sweeps": [')
+    r = gonio("measure", "--plan", str(tmp_path / "p.json"), "--sample", "lambert", "-o", str(tmp_path / "x.h5"))
+    assert r.returncode == 2 and "p.json: not JSON" in r.stderr, r.stderr
+    r = gonio("measure", "--plan", str(tmp_path / "p.json"), "--theta-in", "0", "--sample", "lambert",
+              "-o", str(tmp_path / "x.h5"))
+    assert r.returncode == 2 and "--theta-in cannot go with it" in r.stderr, r.stderr
+    r = gonio("measure", "--sample", "lambert", "-o", str(tmp_path / "x.h5"))
+    assert r.returncode == 2 and "give --theta-in" in r.stderr, r.stderr

@@ -2,7 +2,8 @@
 
     /                       attrs: format, sample_name, operator_notes, created, rig, bus,
                             identity (JSON), eds_sha256, eds_version, node_id, scales (JSON),
-                            kinematics (JSON), strategy, plan (JSON, the plan as executed)
+                            kinematics (JSON), strategy, plan (JSON), plan_status,
+                            replayed_plan (the plan file, for gonio measure --plan)
     /dark/sweep_NNNN        shutter closed, one gain stage per sweep
     /reference/sweep_NNNN   the empty holder: the beam itself
     /calibration/...        calibration sweeps (bidirectional passes through the beam)
@@ -16,6 +17,9 @@ gain_stage (u1), flags (u1: gain-and-flags byte of the stream) -- and as attribu
 sweep as planned (JSON), the command in increments, the rate and conversion period,
 the positions of all axes before it, the counts kept/decoded/missing, and the rig time.
 The file is flushed after every sweep, so an interrupted run keeps what was measured.
+`plan` is written when the run starts, as planned (plan_status "planned": a replayed plan
+whole, else each incidence's first stage), and replaced by the plan as executed -- dark,
+reference and calibration sweeps included -- when it ends (plan_status "executed").
 """
 from __future__ import annotations
 
