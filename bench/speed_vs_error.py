@@ -247,30 +247,27 @@ def _t1_cause(refine_rows, uniform_rows) -> str:
 def _t3_cause(refine, best) -> str:
     """Why no plan is within 0.5 % in 60 s: the rig time of the fastest one that is within, taken apart."""
     from gonio.cli import eds_kinematics
-    kin = eds_kinematics()
-    rot, az = kin[1], kin[3]
-    turn, turn_fast = rot.move_time_s(180.0, rot.profile_velocity_deg_s), rot.move_time_s(180.0)
-    seam, seam_fast = az.move_time_s(330.0, az.profile_velocity_deg_s), az.move_time_s(330.0)
+    az = eds_kinematics()[3]
+    seam = az.move_time_s(330.0, az.profile_velocity_deg_s)
     first = refine["trace"][0]["rig_s"] if refine.get("trace") else refine["rig_s"]
     text = (f"refine's first pass (the 15-deg pre-scan and the plane-of-incidence line) takes {first:.0f} s, and it "
             "refines on (see T2).  ")
     if best is not None and best.get("acquiring_s"):
         moving = best["rig_s"] - best["acquiring_s"]
-        fast = best["rig_s"] - (turn - turn_fast) - (seam - seam_fast)
-        no_seam = fast - seam_fast + az.move_time_s(best["params"].get("spacing_deg", 30.0))
+        no_seam = best["rig_s"] - seam + az.move_time_s(best["params"].get("spacing_deg", 30.0))
         text += (f"Accuracy is not what limits a fast plan: with tau's P2 correction the coarsest grid uniform "
                  f"allows is good to {100 * abs(best['tau_error_rel']):.3f} % ({best['strategy']}: "
                  f"{best['params']}); its {best['rig_s']:.0f} s are {best['acquiring_s']:.0f} s of sweeping and "
-                 f"{moving:.0f} s of moving, of which {turn:.0f} s turn the sample to phi_in 0 (180 deg at axis "
-                 f"1's profile velocity, 0x6081, {rot.profile_velocity_deg_s:.0f} deg/s), {seam:.0f} s cross the "
-                 f"detector's azimuth seam (about 330 deg at {az.profile_velocity_deg_s:.0f} deg/s: axis 3's "
-                 f"limits of +-185 deg put the seam at the straight-through direction, inside every transmission "
-                 f"hemisphere) and the rest are the steps between sweeps, the run-ups and each sweep's set-up.  "
-                 f"Moving at the axes' top speed ({rot.max_velocity_deg_s:.0f} deg/s) would make the turn "
-                 f"{turn_fast:.0f} s and the crossing {seam_fast:.0f} s ({fast:.0f} s in all), and the seam out of "
-                 f"the hemisphere (limits 0..360 deg) a plain step ({no_seam:.0f} s).  Not done here: both change "
-                 f"what the rig does (the moves' velocity in gonio.execute, the axis limits in the EDS and the "
-                 f"simulator), so every raw file of the coverage study would have to be measured again.")
+                 f"{moving:.0f} s of moving (every axis positions at once, at its top speed: 0x6081 = 0x607F), of "
+                 f"which {seam:.0f} s cross the detector's azimuth seam once (about 330 deg at "
+                 f"{az.profile_velocity_deg_s:.0f} deg/s: axis 3's limits of +-185 deg put the seam at the "
+                 f"straight-through direction, inside every transmission hemisphere) and the rest are the steps "
+                 f"between sweeps, the sample's turn to its incidence, the run-outs and each sweep's set-up.  "
+                 f"With the seam out of the hemisphere (limits 0..360 deg: the seam at the lamp, where the "
+                 f"detector cannot look anyway) the crossing would be a plain step ({no_seam:.0f} s in all).  Not "
+                 f"done here: it changes the axis limits in the EDS, the simulator's limit switches and the host's "
+                 f"detector-space convention (scan/detector_space.py), and every raw file of the coverage study "
+                 f"would have to be measured again.")
     return text
 
 
