@@ -251,8 +251,26 @@ def cmd_measure(args) -> int:
                       TimeRemainingColumn(), console=console, disable=args.json) as progress:
             path = measure(dev, out, opts, strategy, progress, say=console.print)
         rig_s = dev.rig_time_s()
-    _emit(args, {"raw_file": path, "rig_time_s": rig_s}, f"raw data in {path} ({rig_s:.1f} s of rig time)")
+    lost = _lost_samples(path)
+    text = f"raw data in {path} ({rig_s:.1f} s of rig time)"
+    if lost:
+        text += (f"\nwarning: {sum(lost.values())} samples lost in sequence gaps in {len(lost)} sweeps "
+                 f"({', '.join(f'{g} {n}' for g, n in list(lost.items())[:5])}{', ...' if len(lost) > 5 else ''})")
+    _emit(args, {"raw_file": path, "rig_time_s": rig_s, "lost_samples": sum(lost.values()),
+                 "lost_by_sweep": lost}, text)
     return 0
+
+
+def _lost_samples(path) -> dict[str, int]:
+    """Samples lost in sequence gaps, per sweep of a raw file (only the sweeps that lost any)."""
+    from .storage.raw import RawRun
+    out = {}
+    with RawRun(path) as run:
+        for group in ("dark", "reference", "calibration", *run.incidences()):
+            for g in run.sweeps(group):
+                if int(g.attrs.get("lost", 0)) > 0:
+                    out[g.name.lstrip("/")] = int(g.attrs["lost"])
+    return out
 
 
 def cmd_reduce(args) -> int:

@@ -186,6 +186,33 @@ def _measure_peak_block(ex: Executor, writer: RawWriter, out_path, cal: Calibrat
     writer.set_attrs(group, peak_block=record)
 
 
+class ReportingExecutor(Executor):
+    """The executor, telling the person at the rig of every sweep that lost samples on
+    the way (sequence gaps in the stream: an adapter overrun, error frames, a full FIFO):
+    a warning event in the raw file and a line in the output, as it happens."""
+
+    def __init__(self, device, writer, progress=None, say=print):
+        super().__init__(device, writer, progress)
+        self.say = say
+        self.lost = {}          # raw-file group of the sweep -> samples lost
+
+    def run(self, plan, group_of=lambda s: s.kind):
+        names = super().run(plan, group_of)
+        for name in names:
+            a = self.writer.f[name].attrs
+            lost, kept, missing = int(a["lost"]), int(a["kept"]), int(a["missing"])
+            if lost <= 0:
+                continue
+            self.lost[name] = lost
+            sweep = json.loads(a["sweep"])
+            msg = (f"{name}: {lost} of {kept} samples lost in sequence gaps ({missing} missing in all; "
+                   f"{sweep.get('tag') or sweep.get('kind')}, axis {a['axis']})")
+            self.writer.add_event({"sweep_group": name, "warning": msg, "lost": lost, "rig_time_s":
+                                   json.loads(a["rig_time_s"])[-1]})
+            self.say(f"  warning: {msg}")
+        return names
+
+
 class Replay(Strategy):
     """A saved plan (gonio plan -o plan.json, Plan.load) run again: per incidence its
     measuring sweeps, in their order.  Its dark, reference and calibration sweeps, if it
@@ -280,7 +307,7 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
         # the plan as known now, so that an interrupted run has it; replaced by the plan
         # as executed at the end (plan_status says which the file holds)
         writer.set_attrs(None, plan=json.loads(start_plan.to_json()), plan_status="planned")
-        ex = Executor(dev, writer, progress)
+        ex = ReportingExecutor(dev, writer, progress, say)
         writer.set_attrs(None, kinematics={n: dataclasses.asdict(k) | {"increments_per_degree": str(
             k.increments_per_degree)} for n, k in ex.kinematics.items()})
         for n, a in axes.items():
@@ -347,7 +374,9 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
         writer.set_attrs(None, plan=json.loads(executed.to_json()), plan_status="executed",
                          rig_time_s=dev.rig_time_s())
         set_shutter(dev, False)
-        say(f"done: {len(ex.executed)} sweeps, {dev.rig_time_s():.1f} s of rig time")
+        say(f"done: {len(ex.executed)} sweeps, {dev.rig_time_s():.1f} s of rig time"
+            + (f"; {sum(ex.lost.values())} samples lost in {len(ex.lost)} sweeps (events in the raw file)"
+               if ex.lost else ""))
     finally:
         writer.close()
     return str(out_path)
