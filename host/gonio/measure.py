@@ -186,10 +186,28 @@ def _measure_peak_block(ex: Executor, writer: RawWriter, out_path, cal: Calibrat
     writer.set_attrs(group, peak_block=record)
 
 
+def note_emergencies(dev: Device, writer: RawWriter, since: int, during: str, say=print,
+                     sweeps: tuple = ()) -> int:
+    """The controller's emergencies since index `since` that no sweep recorded (those of
+    `sweeps`, (start, end) rig-time windows, are in their sweep's events already): each a
+    raw-file event and, unless it is an error reset, a warning line; a fatal one raises
+    DeviceError (check_faults).  Returns the index to go on from."""
+    new = dev.check_faults(since)
+    for e in new:
+        if any(t0 <= e.timestamp <= t1 for t0, t1 in sweeps):
+            continue
+        writer.add_event({"emcy": e.describe(), "during": during, "rig_time_s": e.timestamp})
+        if e.code != 0x0000:
+            say(f"  warning: {e.describe()} during {during} at {e.timestamp:.3f} s of rig time")
+    return since + len(new)
+
+
 class ReportingExecutor(Executor):
     """The executor, telling the person at the rig of every sweep that lost samples on
-    the way (sequence gaps in the stream: an adapter overrun, error frames, a full FIFO):
-    a warning event in the raw file and a line in the output, as it happens."""
+    the way (sequence gaps in the stream: an adapter overrun, error frames, a full FIFO)
+    -- a warning event in the raw file and a line in the output, as it happens -- and of
+    the emergencies that came while it positioned the axes and set up the sweeps, which
+    the sweeps' own records do not hold (a fatal one raises DeviceError)."""
 
     def __init__(self, device, writer, progress=None, say=print):
         super().__init__(device, writer, progress)
@@ -197,7 +215,12 @@ class ReportingExecutor(Executor):
         self.lost = {}          # raw-file group of the sweep -> samples lost
 
     def run(self, plan, group_of=lambda s: s.kind):
+        with self.dev.listener.cond:
+            first_emcy = len(self.dev.listener.emergencies)
         names = super().run(plan, group_of)
+        windows = tuple(tuple(json.loads(self.writer.f[n].attrs["rig_time_s"])) for n in names)
+        note_emergencies(self.dev, self.writer, first_emcy, f"positioning and set-up ({plan.strategy or 'plan'})",
+                         self.say, windows)
         for name in names:
             a = self.writer.f[name].attrs
             lost, kept, missing = int(a["lost"]), int(a["kept"]), int(a["missing"])
@@ -310,9 +333,12 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
         ex = ReportingExecutor(dev, writer, progress, say)
         writer.set_attrs(None, kinematics={n: dataclasses.asdict(k) | {"increments_per_degree": str(
             k.increments_per_degree)} for n, k in ex.kinematics.items()})
+        with dev.listener.cond:
+            first_emcy = len(dev.listener.emergencies)
         for n, a in axes.items():
             a.enable()
             say(f"axis {n} ({a.name}) homed at {a.to_degrees(a.home()):.4f} deg")
+            first_emcy = note_emergencies(dev, writer, first_emcy, f"enabling and homing axis {n}", say)
 
         say("dark: shutter closed, 8 gain stages at 2 detector positions")
         ex.run(dark_plan(options.rate_hz))

@@ -83,3 +83,44 @@ def test_an_ordinary_run_is_not_disturbed_by_the_watch(device):
     assert r.missing == 0
     a.move_to_deg(0.0)
     device.check_faults()
+
+
+def test_a_fatal_emergency_while_homing_stops_the_run_before_the_dark(tmp_path):
+    from gonio.measure import MeasureOptions, measure
+    from gonio.scan.uniform import Uniform
+    raw = tmp_path / "run.h5"
+    with Device(parse_bus_uri("sim?sample=lambert")) as dev:
+        dev.simulated_rig.schedule_fault("interlock", at_s=3.0, closed=False)
+        with pytest.raises(DeviceError) as e:
+            measure(dev, raw, MeasureOptions("lambert", [0.0]), Uniform(spacing_deg=30.0), say=lambda *a: None)
+    msg = str(e.value)
+    assert "EMCY 0x9000 (safety interlock open)" in msg and "homing attained" in msg, msg
+    import h5py
+    with h5py.File(raw) as f:
+        assert "dark" not in f
+
+
+def test_an_emergency_while_positioning_is_an_event_and_a_warning(device, tmp_path):
+    from gonio.measure import ReportingExecutor
+    from gonio.scan.plan import Plan, Sweep
+    from gonio.storage.raw import RawWriter
+    import json
+    _homed_elevation(device)
+    for n in (1, 2, 3):
+        all_axes(device)[n].enable()
+    said = []
+    writer = RawWriter(tmp_path / "raw.h5", {"sample_name": "test"})
+    try:
+        ex = ReportingExecutor(device, writer, say=said.append)
+        plan = Plan([Sweep(4, -10.0, 10.0, 10.0, 200, "measure", ((3, 150.0),), tag="a"),
+                     Sweep(4, 10.0, -10.0, 10.0, 200, "measure", ((3, 170.0),), tag="b")], [(0.0, 0.0)], "test")
+        # the device's next transmission -- in the positioning before the first sweep -- is
+        # destroyed 17 times: its controller goes error passive (EMCY 0x8120), then recovers
+        device.simulated_rig.schedule_fault("error_frames", count=17)
+        ex.run(plan)
+        events = json.loads(writer.f.attrs["events"])
+    finally:
+        writer.close()
+    passive = [e for e in events if "0x8120" in e.get("emcy", "")]
+    assert passive and passive[0]["during"].startswith("positioning and set-up"), events
+    assert any("warning: EMCY 0x8120 (CAN error passive)" in s and "during positioning" in s for s in said), said
