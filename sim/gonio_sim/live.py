@@ -9,8 +9,24 @@ mode: the server greets with "< hi >", answers "< open CH >" and "< rawmode >" w
 "< ok >", forwards "< send ID DLC B0 .. >" to the bus and sends every frame as
 "< frame ID SEC.USEC HEXDATA >" (SEC.USEC is the rig's virtual time).
 
-Pacing: virtual time follows wall-clock time times `speed`.  Determinism is not a goal
-here (the host's timing is the wall clock); the in-process bus is the deterministic one.
+Pacing: virtual time follows wall-clock time times `speed`; where the machine cannot
+keep up, the rig's clock slips (it never runs more than MAX_LAG_US behind and then
+races), so the host's frames keep their spacing in virtual time.  Determinism is not a
+goal here (the host's timing is the wall clock); the in-process bus is the deterministic
+one.
+
+The operator's hands (what a person does at a real rig between commands) are one
+extension command of this server, on any connection (a second one beside the bus's is
+usual; it need not open a channel):
+
+    < gonio_sim operator remove_sample >   empties the holder   -> < gonio_sim ok remove_sample holder empty >
+    < gonio_sim operator insert_sample >   puts the sample back -> < gonio_sim ok insert_sample holder sample >
+    < gonio_sim operator status >          asks                 -> < gonio_sim ok status holder empty|sample >
+
+and "< gonio_sim error WHY >" when the rig cannot (the test-signal plant has no holder).
+A real socketcand gateway takes "gonio_sim" for a bus name it does not serve and answers
+"< error could not open bus >", so a host that asks a gateway learns that a person is at
+the rig, without a frame on the CAN bus.
 """
 from __future__ import annotations
 
@@ -20,9 +36,16 @@ import socket
 import threading
 import time
 
-from .rig import Rig
+from .rig import Rig, RigError
+
+# How far the rig's clock may lag wall-clock time x speed before it slips (virtual us).
+MAX_LAG_US = 20_000
 
 _SEND = re.compile(r"<\s*send\s+([0-9A-Fa-f]+)\s+([0-9A-Fa-f]+)((?:\s+[0-9A-Fa-f]{1,2})*)\s*>")
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).replace("<", "(").replace(">", ")").split())
 
 
 class _Client:
@@ -67,6 +90,8 @@ class _Client:
         elif words[0] == "rawmode":
             self.raw = True
             self._send_now(b"< ok >")
+        elif words[0] == "gonio_sim":
+            self.out.put(self.server.control(words[1:]).encode())
         elif words[0] == "send":
             m = _SEND.fullmatch(cmd.strip())
             if not m:
@@ -119,10 +144,13 @@ class _Client:
 class LiveServer:
     """socketcand server in front of one rig, paced to wall-clock time."""
 
-    def __init__(self, rig: Rig, host: str = "127.0.0.1", port: int = 29536, speed: float = 1.0):
+    def __init__(self, rig: Rig, host: str = "127.0.0.1", port: int = 29536, speed: float = 1.0,
+                 log=None):
         if speed <= 0:
             raise ValueError(f"speed {speed}: expected a positive factor of wall-clock time")
         self.rig, self.speed = rig, speed
+        self.log = log or (lambda text: None)   # what the serve command prints (the operator's actions)
+        self.slipped_us = 0   # virtual time the clock fell behind wall-clock x speed (MAX_LAG_US)
         self.sock = socket.create_server((host, port))
         self.address = self.sock.getsockname()
         self.clients: list[_Client] = []
@@ -135,6 +163,21 @@ class LiveServer:
             clients = list(self.clients)
         for c in clients:
             c.deliver(ts, can_id, data)
+
+    def control(self, words: list[str]) -> str:
+        """The extension commands ("< gonio_sim ... >", see the module's doc); the reply."""
+        hands = self.rig.operator
+        if len(words) == 2 and words[0] == "operator" and words[1] in ("remove_sample", "insert_sample", "status"):
+            if words[1] != "status":
+                try:
+                    getattr(hands, words[1])()
+                except RigError as e:
+                    return f"< gonio_sim error {_one_line(e)} >"
+                self.log(f"operator: {'sample holder emptied' if hands.holder_empty else 'sample inserted'} "
+                         f"at {self.rig.now_us / 1e6:.3f} s of rig time")
+            return f"< gonio_sim ok {words[1]} holder {'empty' if hands.holder_empty else 'sample'} >"
+        return f"< gonio_sim error unknown command {_one_line(' '.join(words))}; expected operator " \
+               f"remove_sample, insert_sample or status >"
 
     def _drop(self, c: _Client) -> None:
         with self.lock:
@@ -158,6 +201,15 @@ class LiveServer:
         wall0, virt0 = time.monotonic(), self.rig.now_us
         while not self.stopping.is_set():
             target = virt0 + round((time.monotonic() - wall0) * 1e6 * self.speed)
+            behind = target - self.rig.now_us - MAX_LAG_US
+            if behind > 0:
+                # the machine fell behind (a table build, a busy core): the rig's clock
+                # slips instead of racing to catch up, which would squeeze the seconds the
+                # host's frames (its heartbeat) arrived over into a fraction of their
+                # virtual time and trip the node's heartbeat consumer
+                virt0 -= behind
+                target -= behind
+                self.slipped_us += behind
             while self.rig.now_us < target and not self.stopping.is_set():
                 self.rig.step(min(2000, target - self.rig.now_us))
             time.sleep(0.0005)

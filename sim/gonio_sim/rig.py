@@ -49,6 +49,8 @@ class Operator:
 
     def __init__(self, rig: "Rig"):
         self._rig = rig
+        self.holder_empty = False   # the rig starts with its sample in the holder
+        self.log: list[tuple[int, str]] = []   # (virtual us, action) of every hand movement
 
     def _plant_call(self, name: str) -> None:
         fn = getattr(self._rig.plant, name, None)
@@ -56,6 +58,8 @@ class Operator:
             raise RigError(f"the plant {type(self._rig.plant).__name__} has no sample holder ({name})")
         with self._rig.cond:
             fn()
+            self.holder_empty = name == "remove_sample"
+            self.log.append((self._rig.now_us, name))
 
     def remove_sample(self) -> None:
         """Empties the sample holder: the detector sees the reference beam itself."""

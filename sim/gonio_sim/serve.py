@@ -29,15 +29,23 @@ def run(args: argparse.Namespace) -> int:
     for spec in args.fault:
         kind, at_s, params = faults.parse_fault(spec)
         rig.schedule_fault(kind, at_s, **params)
-    server = LiveServer(rig, args.host, args.port, args.speed)
+    server = LiveServer(rig, args.host, args.port, args.speed,
+                        log=lambda text: print(f"gonio-sim: {text}", flush=True))
     host, port = server.address[:2]
     print(f"gonio-sim: SIMULATED rig listening on {host}:{port} (socketcand raw mode), "
           f"speed {args.speed:g}x wall clock", flush=True)
+    if options.get("sample"):
+        print(f"gonio-sim: sample '{options['sample']}' in the holder; the operator's hands: "
+              f"'< gonio_sim operator remove_sample|insert_sample|status >' on a connection "
+              f"(gonio measure sends them)", flush=True)
     signal.signal(signal.SIGTERM, lambda *_: server.stopping.set())
     try:
         server.serve_forever()
     except KeyboardInterrupt:
         pass
+    if server.slipped_us:
+        print(f"gonio-sim: the machine could not always keep up: the rig's clock slipped "
+              f"{server.slipped_us / 1e6:.3f} s of virtual time behind wall clock x {args.speed:g}", flush=True)
     return 0
 
 

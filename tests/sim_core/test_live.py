@@ -1,8 +1,10 @@
 """The live endpoint: another process reaches the rig through python-can's socketcand
 interface and the canopen package, as it would a gateway next to a real rig."""
 import re
+import socket
 import subprocess
 import sys
+import threading
 import time
 
 import can
@@ -65,3 +67,116 @@ def test_two_clients_share_one_rig(server):
     finally:
         a.shutdown()
         b.shutdown()
+
+
+# -- the operator's hands: the "< gonio_sim operator ... >" extension ----------------------
+
+def _ask(address, command: str, timeout_s: float = 5.0) -> str:
+    """One extension command on a connection of its own; the reply without its brackets."""
+    with socket.create_connection(address, timeout=timeout_s) as s:
+        buf = b""
+        for expect in ("hi", None):
+            while b">" not in buf:
+                chunk = s.recv(256)
+                if not chunk:
+                    break
+                buf += chunk
+            text, _, rest = buf.decode().partition(">")
+            buf = rest.encode()
+            if expect:
+                assert text.strip("< ") == expect
+                s.sendall(command.encode())
+    return text.strip("< ")
+
+
+@pytest.fixture
+def live_lambert():
+    from gonio_sim import registry
+    from gonio_sim.live import LiveServer
+    log = []
+    server = LiveServer(registry.make_rig(sample="lambert", seed=1), port=0, speed=1.0, log=log.append).start()
+    try:
+        yield server, log
+    finally:
+        server.close()
+
+
+def test_the_operator_command_empties_and_refills_the_served_holder(live_lambert):
+    server, log = live_lambert
+    rig = server.rig
+    sample_optics = rig.plant.optics
+    assert _ask(server.address, "< gonio_sim operator status >") == "gonio_sim ok status holder sample"
+    assert _ask(server.address, "< gonio_sim operator remove_sample >") == "gonio_sim ok remove_sample holder empty"
+    assert rig.operator.holder_empty and rig.plant.optics is not sample_optics
+    assert rig.plant.optics.sample.name == "empty"
+    assert _ask(server.address, "< gonio_sim operator insert_sample >") == "gonio_sim ok insert_sample holder sample"
+    assert rig.plant.optics is sample_optics and not rig.operator.holder_empty
+    assert [a for _, a in rig.operator.log] == ["remove_sample", "insert_sample"]
+    assert len(log) == 2 and "sample holder emptied" in log[0] and "sample inserted" in log[1]
+    reply = _ask(server.address, "< gonio_sim operator dance >")
+    assert reply.startswith("gonio_sim error unknown command")
+
+
+def test_the_operator_command_on_a_bus_connection_does_not_disturb_its_frames(live_lambert):
+    server, _ = live_lambert
+    bus = can.Bus(interface="socketcand", host=server.address[0], port=server.address[1], channel="can0")
+    try:
+        # python-can's client ignores what is not a frame; the SDO answer still arrives
+        sock = bus._SocketCanDaemonBus__socket
+        sock.sendall(b"< gonio_sim operator remove_sample >")
+        bus.send(can.Message(arbitration_id=0x610, data=[0x40, 0x00, 0x10, 0, 0, 0, 0, 0], is_extended_id=False))
+        end, got = time.monotonic() + 2, None
+        while time.monotonic() < end and got is None:
+            m = bus.recv(0.2)
+            if m is not None and m.arbitration_id == 0x590:
+                got = bytes(m.data)
+        assert got == bytes([0x43, 0x00, 0x10, 0x00, 0x92, 0x01, 0x04, 0x00])
+        assert server.rig.operator.holder_empty
+    finally:
+        bus.shutdown()
+
+
+def test_a_rig_without_a_holder_says_so():
+    from gonio_sim import registry
+    from gonio_sim.live import LiveServer
+    server = LiveServer(registry.make_rig(), port=0).start()     # the test-signal plant
+    try:
+        reply = _ask(server.address, "< gonio_sim operator insert_sample >")
+        assert reply.startswith("gonio_sim error") and "no sample holder" in reply
+    finally:
+        server.close()
+
+
+def test_the_clock_slips_instead_of_racing_after_a_stall():
+    """When the machine falls behind (here one step takes 0.5 s of wall time), virtual
+    time must not then run ahead of the wall clock to catch up: the host's heartbeats of
+    those 0.5 s would land within a few milliseconds of virtual time, and the node's
+    consumer (0.5 s) would report them lost."""
+    from gonio_sim import registry
+    from gonio_sim.live import MAX_LAG_US, LiveServer
+    rig = registry.make_rig()
+    step, stall = rig.step, threading.Event()
+
+    def slow_step(max_us=2000):
+        if stall.is_set():
+            stall.clear()
+            time.sleep(0.5)
+        return step(max_us)
+    rig.step = slow_step
+    server = LiveServer(rig, port=0, speed=1.0).start()
+    try:
+        time.sleep(0.2)
+        stall.set()
+        while stall.is_set():
+            time.sleep(0.01)
+        t0, w0 = rig.now_us, time.monotonic()   # the stalled step has begun
+        time.sleep(0.7)
+        virt, wall = (rig.now_us - t0) / 1e6, time.monotonic() - w0
+        assert server.slipped_us > 0.3e6, server.slipped_us
+        # over 0.7 s of wall time after a 0.5-s stall: no more virtual time than wall time
+        # (and the lag allowance), not the 0.5 s of catch-up on top
+        assert virt <= wall + MAX_LAG_US / 1e6 + 0.01, (virt, wall)
+        assert virt >= 0.1, virt
+    finally:
+        server.close()
+
