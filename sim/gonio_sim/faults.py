@@ -9,6 +9,12 @@ Kinds (parameters):
                             enough of them drive its controller error passive, then bus-off
   bus_off                   the device's CAN controller goes bus-off now (it recovers by itself)
   delay_host (us)           host frames wait `us` microseconds before they compete for the bus
+  delay_to_host (us)        device frames reach the host `us` microseconds after they left the bus
+                            (a slow adapter or gateway; in order; 0 ends it, the queue drains)
+  corrupt_to_host (count)   the next `count` device frames reach the host with every data bit
+  corrupt_from_host (count) inverted, or the next `count` host frames reach the device so (an
+                            adapter or gateway that mangles payloads: CAN's CRC would catch it on
+                            the wire, an adapter's firmware does not)
   node_reset                the controller board resets (brown-out): it boots again, unhomed
   stall (axis, on)          axis 1..4 stops following its step pulses (on=True) or follows again
   interlock (closed)        the safety interlock loop opens (closed=False) or closes again
@@ -21,8 +27,9 @@ import dataclasses
 
 from . import sil as _sil
 
-KINDS = ("drop_to_host", "drop_from_host", "error_frames", "bus_off", "delay_host", "node_reset", "stall",
-         "interlock", "lamp_ready", "lamp_failure", "lamp_restore")
+KINDS = ("drop_to_host", "drop_from_host", "error_frames", "bus_off", "delay_host", "delay_to_host",
+         "corrupt_to_host", "corrupt_from_host", "node_reset", "stall", "interlock", "lamp_ready", "lamp_failure",
+         "lamp_restore")
 
 
 @dataclasses.dataclass
@@ -40,10 +47,14 @@ def make_fault(kind: str, at_us: int, params: dict) -> Fault:
     if kind not in KINDS:
         raise ValueError(f"unknown fault {kind!r}; expected one of {', '.join(KINDS)}")
     needed = {"drop_to_host": {"count"}, "drop_from_host": {"count"}, "error_frames": {"count"},
-              "delay_host": {"us"}, "stall": {"axis", "on"}, "interlock": {"closed"}, "lamp_ready": {"ready"}}
+              "delay_host": {"us"}, "delay_to_host": {"us"}, "corrupt_to_host": {"count"},
+              "corrupt_from_host": {"count"}, "stall": {"axis", "on"}, "interlock": {"closed"}, "lamp_ready": {"ready"}}
     want = needed.get(kind, set())
     if set(params) != want:
         raise ValueError(f"fault {kind!r} takes parameters {sorted(want) or 'none'}, got {sorted(params)}")
+    for k in ("count", "us"):
+        if k in params and (not isinstance(params[k], int) or isinstance(params[k], bool) or params[k] < 0):
+            raise ValueError(f"fault {kind!r}: {k}={params[k]!r} is not a whole number >= 0")
     if kind == "stall" and not 1 <= int(params["axis"]) <= 4:
         raise ValueError(f"stall: axis {params['axis']} is not 1..4")
     return Fault(kind, at_us, dict(params))
@@ -85,6 +96,12 @@ def apply(rig, f: Fault) -> None:
         s.bus_fault(_sil.FAULT_BUS_OFF, 0)
     elif f.kind == "delay_host":
         s.bus_fault(_sil.FAULT_DELAY_HOST, int(p["us"]))
+    elif f.kind == "delay_to_host":
+        rig.delay_to_host_us = int(p["us"])
+    elif f.kind == "corrupt_to_host":
+        rig.corrupt_to_host += int(p["count"])
+    elif f.kind == "corrupt_from_host":
+        rig.corrupt_from_host += int(p["count"])
     elif f.kind == "node_reset":
         s.power_on(rig.node_id, rig.clock_offset_us)
     elif f.kind == "stall":

@@ -16,6 +16,7 @@ is called, so a test can put a command at a chosen instant of a motion.
 """
 from __future__ import annotations
 
+import collections
 import heapq
 import itertools
 import threading
@@ -41,6 +42,12 @@ class PeriodicFrame:
         self.rig, self.can_id, self.data = rig, can_id, bytes(data)
         self.period_us, self.end_us = max(1, period_us), end_us
         self.active = True
+
+
+def corrupted(data: bytes) -> bytes:
+    """A payload as a faulty adapter or gateway delivers it: every data bit inverted (the
+    length kept; CAN's CRC would catch this on the wire, an adapter's firmware does not)."""
+    return bytes(b ^ 0xFF for b in data)
 
 
 class Operator:
@@ -90,6 +97,12 @@ class Rig:
         self._error: BaseException | None = None
         self.closed = False
         self.frames_to_host = 0
+        # faults at the host's adapter (gonio_sim.faults): frames to the host held back
+        # (release_us, t_us, can_id, data), and how many frames each way arrive corrupted
+        self.delay_to_host_us = 0
+        self._held: collections.deque[tuple[int, int, int, bytes]] = collections.deque()
+        self.corrupt_to_host = 0
+        self.corrupt_from_host = 0
         self.operator = Operator(self)
         self.plant.attach(self)
         self.sil.set_inputs(**self.inputs)
@@ -131,6 +144,9 @@ class Rig:
     def send(self, can_id: int, data: bytes) -> None:
         """A host frame, on the bus at the present virtual instant."""
         with self.cond:
+            if self.corrupt_from_host and data:
+                self.corrupt_from_host -= 1
+                data = corrupted(data)
             if not self.sil.host_send(can_id, data):
                 raise RigError("the host transmit queue of the simulated bus is full")
             self.cond.notify_all()
@@ -145,8 +161,8 @@ class Rig:
             return task
 
     def busy(self) -> bool:
-        """True while the rig has something to do, or a scheduled fault is due while it does."""
-        return self.sil.busy() != 0
+        """True while the rig has something to do (frames held back for the host count)."""
+        return self.sil.busy() != 0 or bool(self._held)
 
     def set_inputs(self, interlock_closed: bool | None = None, lamp_ready: bool | None = None) -> None:
         """Safety interlock and lamp-ready inputs of the board, now."""
@@ -196,7 +212,21 @@ class Rig:
 
     def _deliver(self) -> int:
         frames = self.sil.host_take()
+        if self.delay_to_host_us or self._held:
+            for t_us, can_id, data in frames:
+                release = t_us + self.delay_to_host_us
+                if self._held:   # an adapter's queue: first in, first out
+                    release = max(release, self._held[-1][0])
+                self._held.append((release, t_us, can_id, data))
+            frames = []
+            now = self.now_us
+            while self._held and self._held[0][0] <= now:
+                release, _, can_id, data = self._held.popleft()
+                frames.append((release, can_id, data))
         for t_us, can_id, data in frames:
+            if self.corrupt_to_host and data:
+                self.corrupt_to_host -= 1
+                data = corrupted(data)
             ts = t_us * 1e-6
             for fn in self._listeners:
                 fn(ts, can_id, data)
@@ -215,6 +245,8 @@ class Rig:
                 t_end = min(t_end, max(self._periodic[0][0], self.now_us))
             if self._faults:
                 t_end = min(t_end, max(self._faults[0][0], self.now_us))
+            if self._held:
+                t_end = min(t_end, max(self._held[0][0], self.now_us))
             streaming = bool(self.sil.busy() & BUSY_CONVERTING)
             self.sil.run_until(t_end, stop_at_host_rx=not streaming)
             self._check()
@@ -245,6 +277,7 @@ class Rig:
                 busy = self.sil.busy()
                 if self.clock == "manual":
                     busy &= BUSY_BUS
+                busy = busy or bool(self._held)
                 if busy:
                     self.step()
                     continue

@@ -120,3 +120,119 @@ def test_lamp_failure_darkens_both_channels_and_drops_lamp_ready():
         assert node.sdo[0x2131][2].raw == 1
     finally:
         net.disconnect()
+
+
+# -- faults between the host and the bus: each one measured taking effect ------------------
+
+def _sdo_round_trip_us(net, node, frames) -> int:
+    """An SDO upload in rig time: from the instant the host sends to the answer's stamp."""
+    t0 = net.bus.rig.now_us
+    node.sdo.upload(0x1000, 0)
+    return round(frames.by_id(0x580 + NODE)[-1].timestamp * 1e6) - t0
+
+
+def test_delay_host_makes_the_sdo_round_trip_longer_by_the_delay(rig):
+    net, node, frames = rig
+    base = [_sdo_round_trip_us(net, node, frames) for _ in range(3)]
+    assert max(base) < 1000, base
+    net.bus.rig.schedule_fault("delay_host", us=20000)
+    delayed = _sdo_round_trip_us(net, node, frames)
+    # the firmware's main loop runs on a 100-us grid: the answer may move by one period
+    assert abs(delayed - 20000 - min(base)) <= 100 + (max(base) - min(base)), (delayed, base)
+    net.bus.rig.schedule_fault("delay_host", us=0)
+    assert _sdo_round_trip_us(net, node, frames) <= max(base) + 100
+
+
+def test_delay_to_host_makes_the_sdo_round_trip_longer_by_the_delay(rig):
+    net, node, frames = rig
+    base = [_sdo_round_trip_us(net, node, frames) for _ in range(3)]
+    net.bus.rig.schedule_fault("delay_to_host", us=15000)
+    delayed = _sdo_round_trip_us(net, node, frames)
+    assert abs(delayed - 15000 - min(base)) <= 100 + (max(base) - min(base)), (delayed, base)
+    net.bus.rig.schedule_fault("delay_to_host", us=0)
+    assert _sdo_round_trip_us(net, node, frames) <= max(base) + 100
+
+
+def test_delay_to_host_keeps_the_frames_in_order_and_late(streaming):
+    net, node, frames, layout, watcher = streaming
+    rig = net.bus.rig
+    rig.schedule_fault("delay_to_host", us=2000)
+    assert sweep(node, watcher, 4, -16000, 16000, 16000) == 5
+    d = decode(layout, watcher.frames, period_us=500)
+    assert d.lost == 0 and len(d) == node.sdo[0x2140][8].raw
+    stamps = [m.timestamp for m in frames.frames]
+    assert stamps == sorted(stamps)
+    # a stream frame carries its sample's time stamp; it now arrives >= 2 ms after it
+    a = [m for m in frames.frames if m.arbitration_id == layout.cob_ids[0]]
+    lag = [m.timestamp * 1e6 - t for m, t in zip(a[-50:], d.time_us[-50:])]
+    assert 2000 <= min(lag) and max(lag) < 2000 + 1000, (min(lag), max(lag))
+
+
+def test_drop_from_host_loses_an_sdo_request(rig):
+    import canopen
+    net, node, frames = rig
+    net.bus.rig.schedule_fault("drop_from_host", count=1)
+    with pytest.raises(canopen.SdoCommunicationError):
+        node.sdo.upload(0x1000, 0)
+    assert net.bus.rig.bus_report()["dropped_from_host"] == 1
+    assert node.sdo[0x1000].raw == 0x00040192, "the next request gets through"
+
+
+def test_drop_from_host_loses_the_host_heartbeat_emcy_8130(rig):
+    net, node, frames = rig
+    rig_ = net.bus.rig
+    node.sdo[0x1016][1].raw = (1 << 16) | 300        # expect the host's heartbeat every 300 ms
+    net.send_periodic(0x701, [0x05], 0.1)
+    rig_.advance(1.0)
+    sync(node)
+    assert 0x8130 not in emcy_codes(frames), "heartbeat lost without a fault"
+    rig_.schedule_fault("drop_from_host", count=4)   # 0.4 s without a heartbeat
+    rig_.advance(1.0)
+    sync(node)
+    assert 0x8130 in emcy_codes(frames)
+    assert rig_.bus_report()["dropped_from_host"] == 4
+
+
+def test_corrupt_to_host_delivers_a_bad_payload_once(rig):
+    net, node, frames = rig
+    net.bus.rig.schedule_fault("corrupt_to_host", count=1)
+    # the answer arrives with every bit inverted: canopen sees no valid SDO answer
+    import canopen
+    with pytest.raises((canopen.SdoCommunicationError, canopen.SdoAbortedError)):
+        node.sdo.upload(0x1000, 0)
+    bad = frames.by_id(0x580 + NODE)[-1]
+    assert bytes(bad.data) == bytes(b ^ 0xFF for b in (0x43, 0x00, 0x10, 0x00, 0x92, 0x01, 0x04, 0x00))
+    assert node.sdo[0x1000].raw == 0x00040192
+
+
+def test_corrupt_from_host_delivers_a_bad_request_to_the_device(rig):
+    import canopen
+    net, node, frames = rig
+    before = node.sdo[0x1017].raw
+    net.bus.rig.schedule_fault("corrupt_from_host", count=1)
+    # a download of 0x1017 arrives as a block-transfer command for another object: the
+    # device refuses it (or does not answer), and 0x1017 keeps its value
+    with pytest.raises((canopen.SdoAbortedError, canopen.SdoCommunicationError)):
+        node.sdo[0x1017].raw = before + 7
+    assert node.sdo[0x1017].raw == before
+
+
+def test_lamp_ready_is_reported_by_the_firmware(manual_rig):
+    net, node, frames = manual_rig
+    rig_ = net.bus.rig
+    assert node.sdo[0x2131][2].raw == 1
+    rig_.schedule_fault("lamp_ready", at_s=rig_.now_us / 1e6 + 0.5, ready=False)
+    rig_.advance(0.4)
+    assert node.sdo[0x2131][2].raw == 1, "lamp-ready dropped before its time"
+    rig_.advance(0.2)
+    assert node.sdo[0x2131][2].raw == 0
+    rig_.schedule_fault("lamp_ready", ready=True)
+    assert node.sdo[0x2131][2].raw == 1
+    assert [f.split("(")[0] for f in rig_.fault_log] == ["lamp_ready", "lamp_ready"]
+
+
+def test_fault_parameters_must_be_whole_numbers(rig):
+    net, node, frames = rig
+    for bad in (-1, 2.5, True):
+        with pytest.raises(ValueError, match="whole number"):
+            net.bus.rig.schedule_fault("drop_to_host", count=bad)

@@ -180,3 +180,34 @@ def test_the_clock_slips_instead_of_racing_after_a_stall():
     finally:
         server.close()
 
+
+def test_serve_fault_option_takes_effect_at_its_rig_time():
+    """`gonio-sim serve --fault lamp_ready@3:ready=false`: the lamp-ready input the
+    firmware reports (0x2131:02) is 1 before 3 s of rig time and 0 after."""
+    p = subprocess.Popen([sys.executable, "-m", "gonio_sim.cli", "serve", "--port", "0", "--speed", "1",
+                          "--fault", "lamp_ready@3:ready=false"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        m = re.search(r"listening on ([\d.]+):(\d+)", p.stdout.readline())
+        assert m
+        bus = can.Bus(interface="socketcand", host=m.group(1), port=int(m.group(2)), channel="can0")
+        try:
+            seen = []     # (rig time of the answer, lamp ready)
+            end = time.monotonic() + 20
+            while time.monotonic() < end and not (seen and seen[-1][0] > 3.5):
+                bus.send(can.Message(arbitration_id=0x610, data=[0x40, 0x31, 0x21, 0x02, 0, 0, 0, 0],
+                                     is_extended_id=False))
+                deadline = time.monotonic() + 2
+                while time.monotonic() < deadline:
+                    r = bus.recv(0.2)
+                    if r is not None and r.arbitration_id == 0x590 and bytes(r.data[1:4]) == b"\x31\x21\x02":
+                        seen.append((r.timestamp, r.data[4]))
+                        break
+                time.sleep(0.1)
+        finally:
+            bus.shutdown()
+        assert any(t < 3.0 for t, _ in seen) and seen[-1][0] > 3.5, seen
+        assert all(v == (1 if t < 3.0 else 0) for t, v in seen), seen
+    finally:
+        p.terminate()
+        p.wait(10)
