@@ -131,3 +131,55 @@ def test_band_edge_is_half_the_value():
     # on the upper profile edge half of the kernel is inside: half the value in the middle
     assert at(band.beta_rad[1]) == pytest.approx(0.5 * at(0.5 * sum(band.beta_rad)), rel=1e-9)
     assert at(band.beta_rad[1] + Beam().reach_rad) < 1e-12 * band.value
+
+
+def _aperture_fraction_table(beam: Beam):
+    """Q(m): the share of a 2-D Gaussian (sigma_g: the blur and the footprint at 1 m)
+    centred m from the aperture's centre that falls inside the aperture (radius a/r), by
+    scipy quadrature of the radial integral (r / s^2) exp(-(r^2 + m^2) / 2 s^2) I0(r m / s^2),
+    tabulated and splined in m."""
+    from scipy import integrate, interpolate, special
+    sg, a = beam.sigma_g_rad, beam.aperture_rad
+
+    def q(m):
+        f = lambda r: r / sg**2 * math.exp(-0.5 * ((r - m) / sg) ** 2) * special.i0e(r * m / sg**2)  # noqa: E731
+        return integrate.quad(f, 0.0, a, epsabs=1e-14, epsrel=1e-12, limit=200)[0]
+    m = np.linspace(0.0, beam.source_radius_rad + a + 10 * sg, 1500)
+    return interpolate.CubicSpline(m, [q(x) for x in m])
+
+
+def _independent_beam_signal(beam: Beam, rho: float, q) -> float:
+    """The empty holder's I / Sigma at rho from the beam's centre, from the physics of
+    docs/simulator.md 2: rays from a uniform source disk (radius rs), spread by the
+    Gaussian blur and the Gaussian footprint seen from 1 m, accepted by the 9-mm
+    aperture at 1 m; the share accepted over the detector's solid angle.  The source disk
+    average is a scipy dblquad in polar coordinates (nothing of gonio_sim's rules)."""
+    from scipy import integrate
+    rs = beam.source_radius_rad
+    inner = lambda psi, r: q(math.sqrt(r * r + rho * rho + 2 * r * rho * math.cos(psi))) * r  # noqa: E731
+    share = integrate.dblquad(inner, 0.0, rs, 0.0, 2 * math.pi, epsabs=1e-13, epsrel=1e-10)[0] / (math.pi * rs**2)
+    return share / beam.detector_solid_angle_sr
+
+
+@pytest.mark.parametrize("diameter_mm", [5.0, 10.0, 25.0])
+def test_empty_holder_signal_against_an_independent_integral_of_the_beam_over_the_aperture(diameter_mm):
+    """Not beam.kernel (what the delta path returns): the signal of an empty holder at
+    several angles from the straight-through direction against a direct integral of the
+    Gaussian-like beam from the source disk over the 9-mm aperture at 1 m."""
+    beam = Beam(diameter_m=diameter_mm * 1e-3)
+    q = _aperture_fraction_table(beam)
+    x_in = np.array([0.0, 0.0, 1.0])
+    e1 = normalize(np.array([0.6, 0.8, 0.0]))
+    rhos = np.array([0.0, 0.5, 2.0, 4.0, 6.0, 8.0, 9.0, 10.0, 12.0, 15.0, 20.0, 25.0]) * 1e-3
+    rhos = rhos[rhos < beam.reach_rad]
+    dirs = -x_in * np.cos(rhos)[:, None] + e1 * np.sin(rhos)[:, None]
+    xi, eb, ab = frames_for(0, 0, dirs)
+    s = instrument.signal(Empty(), xi, dirs, beam, eb, ab)
+    expected = np.array([_independent_beam_signal(beam, float(r), q) for r in rhos])
+    peak = expected[0]
+    # the peak is the share of the beam the aperture takes over its solid angle
+    assert peak * beam.detector_solid_angle_sr < 1.0
+    # agreement to 5e-6 of the peak (measured 1.1..1.8e-6: the tangent plane, the
+    # kernel's interpolation table)
+    assert np.max(np.abs(s - expected)) <= 5e-6 * peak, np.abs(s - expected) / peak
+    assert s[-1] < 0.05 * peak          # the flank is in the comparison, not only the top

@@ -113,6 +113,56 @@ def test_aerogel_exact_flux_matches_an_independent_quadrature(theta):
     assert rho == pytest.approx(r_num, abs=1e-12)
 
 
+def _panel_gauss(edges, per: int, n: int):
+    x, w = np.polynomial.legendre.leggauss(n)
+    pts, wts = [], []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        e = np.linspace(lo, hi, per + 1)
+        h = 0.5 * np.diff(e)[:, None]
+        pts.append((h * (x + 1) + e[:-1, None]).ravel())
+        wts.append((h * w).ravel())
+    return np.concatenate(pts), np.concatenate(wts)
+
+
+def aerogel_tau_by_adaptive_quadrature(theta_in_deg: float) -> tuple[float, float]:
+    """tau_dh of Aerogel().brtf() (phi_in = 0) over the transmission hemisphere, split
+    where the BRTF is not smooth: in the polar angle alpha from -z at the diffuse part's
+    zero crossing and where the forward term's cut (beta = 90 deg from the tilted forward
+    direction) first reaches the ring; in azimuth at the cut.  Rings by Gauss-Legendre on
+    panels, the polar angle by scipy's adaptive quad (QAGS, which takes the square-root
+    behaviour where the cut touches).  Returns (tau, quad's error estimate)."""
+    from scipy import integrate
+    s = Aerogel()
+    x_in = incidence(theta_in_deg, 0.0)
+    a1, a2, a3, a4, a5, a6, g = (float(v) for v in aerogel_module.parameters(math.cos(theta_in_deg * DEG)))
+    tilt = theta_in_deg * DEG + a6 * math.pi / 18
+    breaks = [math.acos((-a1 / a2) ** (1 / a3)) if a1 < 0 else None, 0.5 * math.pi - abs(tilt)]
+
+    def ring(alpha):
+        sa, ca = math.sin(alpha), math.cos(alpha)
+        edges = [0.0, math.pi]
+        if sa > 0 and abs(tilt) > 1e-15 and abs(ca / (sa * math.tan(tilt))) < 1:
+            edges = [0.0, math.acos(ca / (sa * math.tan(tilt))), math.pi]
+        phi, w = _panel_gauss(edges, 4, 32)
+        x_out = np.stack([sa * np.cos(phi), sa * np.sin(phi), -ca * np.ones_like(phi)], -1)
+        f = s.brtf(np.broadcast_to(x_in, x_out.shape), x_out)
+        return 2.0 * float(np.sum(f * w)) * ca * sa          # both halves (symmetric about phi = 0)
+    points = sorted(b for b in breaks if b is not None and 0 < b < 0.5 * math.pi)
+    return integrate.quad(ring, 0.0, 0.5 * math.pi, points=points, epsabs=0.0, epsrel=1e-11, limit=400)
+
+
+@pytest.mark.parametrize("theta", [0.0, 30.0, 60.0, 75.0, 85.0, 89.0])
+def test_aerogel_tau_to_1e_9_relative_against_an_adaptive_quadrature_split_at_its_kinks(theta):
+    """The 800 x 1024 quadrature above is limited by the kinks (3e-7 absolute, 7.5e-5
+    relative at 89 deg); split at them, the integral of brtf() agrees with the closed form
+    to ~1e-15 (measured), well inside the issue's 1e-5 relative."""
+    s = Aerogel()
+    assert s.singular_flux(incidence(theta, 0.0))[0] == 0.0    # nothing transmitted outside brtf()
+    tau, err = aerogel_tau_by_adaptive_quadrature(theta)
+    assert err < 1e-10 * tau
+    assert s.tau_dh(theta) == pytest.approx(tau, rel=1e-9)
+
+
 def test_aerogel_transmittance_falls_with_incidence_and_stays_physical():
     s = Aerogel()
     taus = [s.tau_dh(t) for t in np.arange(0.0, 90.0, 2.5)]
