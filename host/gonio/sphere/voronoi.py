@@ -130,6 +130,9 @@ def _clip_rows(poly, count, rows, normals):
 
 
 MAX_DIRECT_PLANES = 512
+PLANE_DECIMALS = 7            # boundary planes whose normals agree to this are one plane
+CLIP_CHUNK = 4096             # polygons per k-d query when the boundary has many planes
+MAX_CLIP_PAIRS = 500_000      # (polygon, edge) candidate pairs clipped at a time (~100 MB of vertices)
 
 
 def _clip_by_planes(poly, count, planes):
@@ -161,9 +164,20 @@ def _clip_to_region(tri: HemisphereTriangulation, poly, count, owner):
     e1, e2 = e1[off_eq], e2[off_eq]
     nrm = np.cross(e1, e2)
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    # Each edge's half-space is the side the region is on.  The edges' own order cannot
+    # say so where the boundary runs along a great circle of data (a sweep): Qhull's
+    # slivers of collinear points make it zig-zag there, and its edges point both ways.
+    # The region is convex, so its area-weighted centre is inside every half-space.
+    v, t = tri.vertices, tri.triangles
+    centre = (triangle_solid_angle_sr(v[t[:, 0]], v[t[:, 1]], v[t[:, 2]])[:, None] * (v[t[:, 0]] + v[t[:, 1]] + v[t[:, 2]])).sum(axis=0)
+    nrm *= np.where(nrm @ centre < 0.0, -1.0, 1.0)[:, None]
     # Edges on one great circle (a sweep is one) bound the same half-space: a rig's
     # boundary of thousands of short edges is a few dozen planes, tested directly.
-    _, first = np.unique(np.round(nrm, 10), axis=0, return_index=True)  # rounded only to find repeats
+    # Rounded only to find repeats, and no finer than the directions are known: angles
+    # read from text (pab-opto files, 9 decimals of a degree) scatter a short edge's
+    # normal by their error over its length (1e-11 rad / 1e-3 rad), and planes 1e-7 apart
+    # bound the same half-space to 1e-7 sr per radian of boundary.
+    _, first = np.unique(np.round(nrm, PLANE_DECIMALS), axis=0, return_index=True)
     planes = nrm[np.sort(first)]
     if len(planes) <= MAX_DIRECT_PLANES:
         return _clip_by_planes(poly, count, planes)
@@ -174,11 +188,27 @@ def _clip_to_region(tri: HemisphereTriangulation, poly, count, owner):
     valid = np.arange(poly.shape[1])[None, :] < count[:, None]
     reach = np.where(valid, np.arccos(np.clip(np.einsum("rlk,rk->rl", poly, g), -1.0, 1.0)), 0.0).max(axis=1)
     radius = np.minimum(2.0 * reach + half, np.pi)
-    near = cKDTree(mid).query_ball_point(g, 2.0 * np.sin(0.5 * radius))
-    lengths = np.fromiter((len(x) for x in near), dtype=int, count=len(near))
-    pr = np.repeat(np.arange(len(poly)), lengths)                    # pairs (polygon, edge)
-    pe = np.fromiter((e for x in near for e in x), dtype=int, count=int(lengths.sum()))
-    for _ in range(len(e1) + 1):
+    tree = cKDTree(mid)
+    # the (polygon, edge) pairs grow as polygons x edges where cells are large: clip in
+    # chunks of polygons so that memory stays bounded whatever the data
+    parts, start = [], 0
+    while start < len(poly):
+        near = tree.query_ball_point(g[start:start + CLIP_CHUNK], 2.0 * np.sin(0.5 * radius[start:start + CLIP_CHUNK]))
+        lengths = np.fromiter((len(x) for x in near), dtype=int, count=len(near))
+        stop = start + max(1, int(np.searchsorted(np.cumsum(lengths), MAX_CLIP_PAIRS, side="right")))
+        lengths = lengths[:stop - start]
+        pe = np.fromiter((e for x in near[:stop - start] for e in x), dtype=int, count=int(lengths.sum()))
+        pr = np.repeat(np.arange(stop - start), lengths)
+        parts.append(_clip_by_edges(poly[start:stop], count[start:stop], pr, pe, nrm))
+        start = stop
+    width = max(p.shape[1] for p, _ in parts)
+    poly = np.concatenate([np.pad(p, ((0, 0), (0, width - p.shape[1]), (0, 0))) for p, _ in parts])
+    return poly, np.concatenate([c for _, c in parts])
+
+
+def _clip_by_edges(poly, count, pr, pe, nrm):
+    """Clips polygons by the candidate edges of the pairs (polygon pr, edge pe)."""
+    for _ in range(len(nrm) + 1):
         valid = np.arange(poly.shape[1])[None, :] < count[:, None]
         d = np.einsum("plk,pk->pl", poly[pr], nrm[pe])
         viol = np.where(valid[pr], d, 0.0).min(axis=1)
