@@ -284,7 +284,11 @@ def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) ->
     halved = None if by_half is None else {
         side: (by_half[0][side], by_half[1][side]) for side in sphere.SIDES
         if by_half[0].get(side) is not None and by_half[1].get(side) is not None}
-    # Sigma and the gain ratios scale every point alike: both go into the reference term
+    # Sigma and the gain ratios scale every point alike: both go into the reference term.
+    # R0's own uncertainty (ReferenceBeam.r0_rel_uncertainty) is not a term: the samples of
+    # the raster that gives Sigma and of every incidence are divided by the same R0, so it
+    # cancels in eq. 3.3; what does not cancel, the lamp's change between the raster and
+    # the incidence, is the lamp term (lamp_interpolation)
     rel_scale = float(np.hypot(cal.reference.sigma_rel_uncertainty, cal.gain_rel_uncertainty(samples)))
     return sphere.integrate_incidence(inc, rel_sigma_reference_beam=rel_scale, rel_sigma_lamp_reference=rel_lamp,
                                       raster_region=region, sigma_raster_region=sigma_region, halves=halved)
