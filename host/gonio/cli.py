@@ -287,7 +287,8 @@ def cmd_reduce(args) -> int:
                      "tau_dh": t.value, "sigma": t.sigma, "budget": dataclasses.asdict(t)})
     text = "\n".join(f"theta_in {r['theta_in_deg']:5.1f}: {r['points']:7d} points, tau_dh = {r['tau_dh']:.5f} "
                      f"+- {r['sigma']:.5f}" for r in rows)
-    _emit(args, {"reduced_file": args.output, "incidences": rows,
+    text += "".join(f"\nwarning: {w}" for w in cal.warnings)
+    _emit(args, {"reduced_file": args.output, "incidences": rows, "warnings": cal.warnings,
                  "calibration": cal.summary()}, f"{text}\nreduced data in {args.output}")
     return 0
 
@@ -402,12 +403,20 @@ def load_reduced(paths: list[str]):
 def cmd_fit(args) -> int:
     from .fit.run_fit import fit_run
     run = load_reduced(args.files)
-    rf = fit_run(run, args.model, reflection_model=args.reflection_model)
-    rf.write_json(args.output)
-    d = rf.to_dict() if hasattr(rf, "to_dict") else {}
-    summary = d.get("summary", d)
-    _emit(args, {"fit_file": args.output, "summary": summary},
-          f"fit of {len(run.incidences)} incidences with {args.model} written to {args.output}")
+    degree = args.degree if args.degree == "auto" else int(args.degree)
+    rf = fit_run(run, args.model, reflection_model=args.reflection_model, degree=degree)
+    # the residuals go into the file by default: `gonio plot --fit` draws its residual maps from them
+    rf.write_json(args.output, include_residuals=not args.no_residuals)
+    lines = [f"fit of {len(run.incidences)} incidences with {args.model} written to {args.output}"]
+    for row in rf.summary:
+        if row.get("tau_model_rel_diff") is not None:
+            fit = f"{row['tau_fit']:.4f}" if row.get("tau_fit") is not None else "n/a"
+            lines.append(f"  theta_in {row['theta_in_deg']:5.1f}: tau_dh measured {row['tau_measured']:.4f}, "
+                         f"per-incidence fit {fit}, two-stage model {row['tau_model']:.4f} "
+                         f"({100 * row['tau_model_rel_diff']:+.2f} %)")
+    for w in rf.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    _emit(args, {"fit_file": args.output, "summary": rf.summary, "warnings": rf.warnings}, "\n".join(lines))
     return 0
 
 
@@ -514,6 +523,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("files", nargs="+", help="reduced file, raw file, or pab-opto files")
     p.add_argument("--model", default="cosgauss", help="cosgauss, trans, lambert, ... (gonio.models)")
     p.add_argument("--reflection-model", help="a model for the reflection hemisphere too")
+    p.add_argument("--degree", choices=("auto", "1", "3"), default="auto",
+                   help="stage 2: each parameter linear or cubic in theta_in (default auto)")
+    p.add_argument("--no-residuals", action="store_true",
+                   help="leave the per-point residuals out of fit.json (gonio plot then draws no residual maps)")
     p.add_argument("-o", "--output", required=True, help="fit.json to write")
     p.set_defaults(fn=cmd_fit)
     p = common(sub.add_parser("export", help="files that Radiance and WINDOW read"), bus=False)

@@ -62,3 +62,18 @@ def test_the_jump_rate_and_change_come_from_the_runs_whose_rasters_disagree(tmp_
                              capture_output=True, text=True, timeout=600)
     assert reduced.returncode == 0, reduced.stdout + reduced.stderr
     assert json.loads(reduced.stdout)["calibration"]["lamp_stability"]["runs"] == 10
+    assert json.loads(reduced.stdout)["warnings"] == []
+
+    # a run from a real rig reduced without its lamp's constants is told that the lamp term
+    # is the simulated rig's; with them, not
+    hardware = tmp_path / "hardware.h5"
+    shutil.copy(jumpy, hardware)
+    with h5py.File(hardware, "a") as f:
+        f.attrs["rig"] = "hardware"
+    for extra, warned in (([], True), (["--lamp-stability", str(out)], False)):
+        r = subprocess.run([sys.executable, "-m", "gonio.cli", "reduce", str(hardware), "-o",
+                            str(tmp_path / "hardware-reduced.h5"), *extra, "--json"],
+                           capture_output=True, text=True, timeout=600)
+        assert r.returncode == 0, r.stdout + r.stderr
+        w = json.loads(r.stdout)["warnings"]
+        assert (len(w) == 1 and "simulated rig's lamp constants" in w[0] and "gonio lamp-stability" in w[0]) == warned, w

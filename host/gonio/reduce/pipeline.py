@@ -51,6 +51,7 @@ class Calibration:
     reference_times_s: tuple = ()       # rig time (mid) of the opening and (if any) the closing raster
     gains: GainCalibration = dataclasses.field(default_factory=GainCalibration.nominal)
     lamp_stability: LampStability = DEFAULT_LAMP_STABILITY
+    warnings: list[str] = dataclasses.field(default_factory=list)
 
     @property
     def has_closing_reference(self) -> bool:
@@ -81,7 +82,7 @@ class Calibration:
                 "dark": self.dark.to_dict(), "proportional_noise": self.proportional_noise,
                 "lamp_rel_uncertainty": self.lamp_rel_uncertainty, "lamp_change": self.lamp_change,
                 "lamp_change_sigma": self.lamp_change_sigma, "lamp_jump_seen": self.lamp_jump_seen,
-                "lamp_stability": self.lamp_stability.to_dict(),
+                "lamp_stability": self.lamp_stability.to_dict(), "warnings": list(self.warnings),
                 "reference_times_s": list(self.reference_times_s),
                 "lag_checks": [dict(dataclasses.asdict(c), offset_deg=c.offset_deg, offset_raw_deg=c.offset_raw_deg,
                                     measured_delay_s=c.measured_delay_s) for c in self.lag_checks]}
@@ -129,6 +130,11 @@ def calibrate(run: RawRun, lamp_stability: LampStability | None = None) -> Calib
     cal = Calibration(electronics, dark, reference, reference.offsets, scales, gains=gains,
                       lamp_stability=lamp_stability or DEFAULT_LAMP_STABILITY,
                       reference_times_s=(_mid_time(groups, "raster", superseded),))
+    if lamp_stability is None and run.attr("rig") != "simulated":
+        cal.warnings.append(f"{run.path}: measured on a {run.attr('rig')} rig, but the lamp term uses the "
+                            f"simulated rig's lamp constants (reduce/lamp_stability.py DEFAULT); measure your "
+                            f"lamp's with `gonio lamp-stability RAW... -o lamp.json` and reduce with "
+                            f"--lamp-stability lamp.json")
     lag_groups = run.sweeps("calibration")
     if lag_groups:
         comp = _samples(run, "calibration", electronics, dark, scales, r0, lag=True)
