@@ -5,6 +5,8 @@ in the middle of them."""
 import hashlib
 import threading
 
+import pytest
+
 from gonio.stream import StreamLayout
 
 from ..support import (NODE, StatuswordWatcher, SweepWatcher, enable, enable_statusword_pdo, home_pdo, make_rig,
@@ -59,3 +61,98 @@ def test_same_commands_give_identical_streams_under_load():
     quiet = measure(load=False)
     assert measure(load=False) == quiet
     assert measure(load=True) == quiet
+
+
+# -- a whole measurement on the physical plant ---------------------------------------------
+
+def _burners(n: int, stop: threading.Event) -> list[threading.Thread]:
+    """n threads that keep the cores busy: each hashes a 4-MB buffer over and over, which
+    hashlib does without the GIL, so they take the CPUs from the simulation and the host's
+    threads (and take the GIL between hashes) without the convoy that pure-Python loops
+    cause (see measure() above)."""
+    block = bytes(range(256)) * (1 << 14)
+
+    def burn():
+        while not stop.is_set():
+            hashlib.sha256(block).digest()
+    return [threading.Thread(target=burn, daemon=True) for _ in range(n)]
+
+
+def _sample_data_digest(path) -> tuple[str, int, list]:
+    """sha256 over every dataset of every sweep group (and the sweep's own attributes,
+    all of them rig-time quantities), in name order; the number of samples; and each
+    sweep's (name, rig times, sha256), to name the first that differs."""
+    import h5py
+    h = hashlib.sha256()
+    samples, sweeps = 0, []
+    with h5py.File(path, "r") as f:
+        for group in sorted(f):
+            for name in sorted(n for n in f[group] if n.startswith("sweep_")):
+                g = f[group][name]
+                one = hashlib.sha256(f"{group}/{name}".encode())
+                for k in sorted(g.attrs):
+                    one.update(f"{k}={g.attrs[k]!r}".encode())
+                for ds in sorted(g):
+                    a = g[ds][()]
+                    one.update(f"{ds}:{a.dtype.str}:{a.shape}".encode())
+                    one.update(a.tobytes())
+                h.update(one.digest())
+                sweeps.append((f"{group}/{name}", str(g.attrs.get("rig_time_s")), one.hexdigest()))
+                samples += len(g["time_us"])
+    return h.hexdigest(), samples, sweeps
+
+
+def _first_difference(a: list, b: list) -> str:
+    for x, y in zip(a, b):
+        if x != y:
+            return f"first differing sweep {x[0]}: rig time {x[1]} vs {y[1]}"
+    return f"{len(a)} vs {len(b)} sweeps"
+
+
+def _one_axis_at_a_time(targets, timeout_s: float = 120.0) -> None:
+    """The executor's positioning as before 4192f12: each axis moved and waited for in
+    turn, so every set-point lands with the rig at rest."""
+    for axis, target in targets.items():
+        if axis.position() != int(target):
+            axis.move_to(int(target), timeout_s)
+
+
+def _measure_aerogel(path, load: bool) -> tuple[str, int, list]:
+    from ..hard_cases.rigrun import SweepsThroughBeam, measure_run
+    stop = threading.Event()
+    burners = _burners(2, stop) if load else []
+    for b in burners:
+        b.start()
+    try:
+        # the physical plant with everything random on: noise, offsets, gains, lamp drift,
+        # flicker and arc jumps (one every 20 s on average), through the host's measure()
+        measure_run(path, "aerogel", 30.0, SweepsThroughBeam(12.0, 20.0, azimuths_deg=(150.0, 180.0)), seed=3,
+                    closing_reference=False, arc_jump_interval_s=20)
+    finally:
+        stop.set()
+        for b in burners:
+            b.join()
+    return _sample_data_digest(path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("positioning", [
+    "one axis at a time",
+    pytest.param("all axes at once", marks=pytest.mark.xfail(strict=True, reason=(
+        "host/gonio/driver/axes.py move_together (4192f12) starts the axes with one SDO "
+        "write each: the first axis moves, the rig's clock runs free, and the next start "
+        "lands wherever the simulation has got to (docs/simulator.md 7) -- dark and "
+        "reference are identical, the first incidence sweep starts 0.35 s apart in two "
+        "quiet runs; a host fix (all controlwords in one RPDO, or the starts at rest) "
+        "makes this pass, and then this mark must go"))),
+])
+def test_a_seeded_measurement_on_the_physical_plant_is_bit_identical_under_load(tmp_path, monkeypatch, positioning):
+    """The host's measure() on the physical plant (aerogel, seed 3), twice: once quiet,
+    once with two CPU-burning threads; every dataset of every sweep must be identical."""
+    if positioning == "one axis at a time":
+        import gonio.execute.executor as executor
+        monkeypatch.setattr(executor, "move_together", _one_axis_at_a_time)
+    quiet = _measure_aerogel(tmp_path / "quiet.h5", load=False)
+    loaded = _measure_aerogel(tmp_path / "loaded.h5", load=True)
+    assert quiet[1] > 20_000, quiet[:2]
+    assert loaded[:2] == quiet[:2], _first_difference(quiet[2], loaded[2])
