@@ -109,9 +109,10 @@ def _first_difference(a: list, b: list) -> str:
     return f"{len(a)} vs {len(b)} sweeps"
 
 
-def _one_axis_at_a_time(targets, timeout_s: float = 120.0) -> None:
+def _one_axis_at_a_time(targets, timeout_s: float = 120.0, rpdo_cob=None) -> None:
     """The executor's positioning as before 4192f12: each axis moved and waited for in
-    turn, so every set-point lands with the rig at rest."""
+    turn, so every set-point lands with the rig at rest (now all axes start at once from
+    one RPDO, also at rest: both must repeat bit for bit)."""
     for axis, target in targets.items():
         if axis.position() != int(target):
             axis.move_to(int(target), timeout_s)
@@ -136,16 +137,7 @@ def _measure_aerogel(path, load: bool) -> tuple[str, int, list]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("positioning", [
-    "one axis at a time",
-    pytest.param("all axes at once", marks=pytest.mark.xfail(strict=True, reason=(
-        "host/gonio/driver/axes.py move_together (4192f12) starts the axes with one SDO "
-        "write each: the first axis moves, the rig's clock runs free, and the next start "
-        "lands wherever the simulation has got to (docs/simulator.md 7) -- dark and "
-        "reference are identical, the first incidence sweep starts 0.35 s apart in two "
-        "quiet runs; a host fix (all controlwords in one RPDO, or the starts at rest) "
-        "makes this pass, and then this mark must go"))),
-])
+@pytest.mark.parametrize("positioning", ["one axis at a time", "all axes at once"])
 def test_a_seeded_measurement_on_the_physical_plant_is_bit_identical_under_load(tmp_path, monkeypatch, positioning):
     """The host's measure() on the physical plant (aerogel, seed 3), twice: once quiet,
     once with two CPU-burning threads; every dataset of every sweep must be identical."""

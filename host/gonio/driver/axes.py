@@ -150,20 +150,49 @@ class Axis:
         return self.to_degrees(self.move_to(self.to_increments(deg), timeout_s))
 
 
-def move_together(targets: dict[Axis, int], timeout_s: float = 120.0) -> None:
+CONTROLWORD_RPDO = 1   # RPDO 1 carries the four controlwords: one frame starts every axis
+
+
+def map_controlword_rpdo(device: Device) -> int:
+    """Maps RPDO 1 to the four axes' controlwords (0x6040 + 0x800 (n-1), 16 bits each) and
+    returns its COB-ID.  One frame then gives every axis its new set-point at one
+    instant, with the rig at rest: on the simulated rig, whose clock runs free while an
+    axis moves, a second start sent by SDO would land wherever the simulation had got to
+    (docs/simulator.md 7), and a run would not repeat bit for bit."""
+    n = CONTROLWORD_RPDO - 1
+    cob = 0x200 + 0x100 * n + device.node_id
+    device.write(0x1400 + n, 1, 0x80000000 | cob)        # invalid while the mapping changes
+    device.write(0x1600 + n, 0, 0)
+    for k in range(4):
+        device.write(0x1600 + n, k + 1, ((0x6040 + 0x800 * k) << 16) | 16)
+    device.write(0x1600 + n, 0, 4)
+    device.write(0x1400 + n, 1, cob)
+    return cob
+
+
+def move_together(targets: dict[Axis, int], timeout_s: float = 120.0, rpdo_cob: int | None = None) -> None:
     """Profile-position moves of several axes at once (each at its profile velocity,
-    0x6081); returns when every one has reached its target.  The set-points are all
-    given before any wait, so the moves overlap and take as long as the longest."""
+    0x6081); returns when every one has reached its target.  Everything is set up at
+    rest (mode, target, controlword with bit 4 low), then one RPDO (rpdo_cob, from
+    map_controlword_rpdo) raises bit 4 of every moving axis together, the standing axes'
+    controlwords as they were; without an RPDO the axes move one after the other."""
     moving = {a: int(t) for a, t in targets.items() if a.position() != int(t)}
     if not moving:
         return
+    if rpdo_cob is None or len(moving) == 1:
+        for a, t in moving.items():
+            a.move_to(t, timeout_s)
+        return
+    dev = next(iter(moving)).dev
     for a, t in moving.items():
         a.set_mode(MODE_PP)
-        a.dev.write(a.obj(0x607A), 0, t)
-        a.dev.write(a.obj(0x6040), 0, 0x0F)
-    start = next(iter(moving))._history_len()
+        dev.write(a.obj(0x607A), 0, t)
+        dev.write(a.obj(0x6040), 0, 0x0F)
+    words = [dev.read(0x6040 + 0x800 * k) for k in range(4)]
     for a in moving:
-        a.dev.write(a.obj(0x6040), 0, 0x1F)
+        words[a.n - 1] = 0x1F
+    start = next(iter(moving))._history_len()
+    dev.send_frame(rpdo_cob, b"".join(w.to_bytes(2, "little") for w in words))
     for a, t in moving.items():
         a._wait_sw(start, 0x1400, 0x1400, timeout_s, f"the end of the move to {t}")
         pos = a.position()

@@ -375,6 +375,12 @@ class Device:
         self.close()
 
     # -- SDO -----------------------------------------------------------------------------
+    def send_frame(self, cob_id: int, data: bytes) -> None:
+        """One CAN frame from the host (an RPDO)."""
+        if self.network is None:
+            raise DeviceError("not connected")
+        self.network.send_message(cob_id, bytes(data))
+
     def read_bytes(self, index: int, sub: int) -> bytes:
         try:
             return self.node.sdo.upload(index, sub)

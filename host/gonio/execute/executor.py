@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 
 from ..driver.acquisition import run_sweep, set_gain, set_shutter
-from ..driver.axes import all_axes, move_together, run_up_increments
+from ..driver.axes import all_axes, map_controlword_rpdo, move_together, run_up_increments
 from ..driver.device import Device, DeviceError
 from ..scan.plan import Plan, Sweep, estimate_cost, validate
 from ..storage.raw import RawWriter
@@ -18,6 +18,7 @@ class Executor:
         self.axes = all_axes(device)
         self.kinematics = {n: a.kinematics() for n, a in self.axes.items()}
         self._acceleration = {n: device.read(a.obj(0x6083)) for n, a in self.axes.items()}
+        self._rpdo = map_controlword_rpdo(device)
         self.progress = progress   # a rich Progress (or None for silence)
         self.executed: list[Sweep] = []
         self._gain = "unset"
@@ -39,7 +40,7 @@ class Executor:
         targets = {self.axes[axis]: self.axes[axis].to_increments(deg) for axis, deg in s.fixed_deg}
         direction = 1 if end > start else -1
         targets[self.axes[s.axis]] = start - direction * run_up_increments(velocity, self._acceleration[s.axis])
-        move_together(targets)
+        move_together(targets, rpdo_cob=self._rpdo)
 
     def run(self, plan: Plan, group_of=lambda s: s.kind) -> list[str]:
         """Runs every sweep; returns the raw-file groups written, in order."""
