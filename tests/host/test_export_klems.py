@@ -104,7 +104,7 @@ def test_bsdf_material_renders_the_matrix_through_rtrace(klems, tmp_path):
 
 def test_klems_export_of_a_negative_model_clips_and_reports():
     from gonio.models.examples import AEROGEL_1995, two_stage_from
-    m = two_stage_from("cosgauss", {n: [v] for n, v in zip(("a1", "a2", "a3", "a4", "a5", "a6"), AEROGEL_1995[0.0])})
+    m = two_stage_from("cosgauss1995", {n: [v] for n, v in zip(("a1", "a2", "a3", "a4", "a5", "a6"), AEROGEL_1995[0.0])})
     result = write_klems_xml(m, None, n_sub=8, n_incident=1)
     assert result.clipped_fraction["Transmission Front"] > 0
     assert np.all(result.matrices["Transmission Front"] >= 0)

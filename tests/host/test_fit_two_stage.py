@@ -124,8 +124,9 @@ def test_lambert_gain_equals_its_hemispherical_fraction():
 
 
 def test_negative_brtf_of_the_1995_aerogel_parameters_is_reported():
+    # the verbatim 1995 function file (cosgauss1995); cosgauss keeps its diffuse part >= 0
     p0 = [-0.0281151, 0.21526, 0.688977, 0.0626942, 1.83586, 0.0120551]
-    m = two_stage("cosgauss", {n: [v] for n, v in zip(("a1", "a2", "a3", "a4", "a5", "a6"), p0)})
+    m = two_stage("cosgauss1995", {n: [v] for n, v in zip(("a1", "a2", "a3", "a4", "a5", "a6"), p0)})
     report = check_negativity(m)
     assert not report.ok
     assert report.worst["brtf"] < 0 and report.worst["theta_out_deg"] > 90

@@ -1,5 +1,6 @@
-"""cosgauss is the model of the 1995 function file: Radiance's rcalc evaluating that very
-file (dissertation appendix B.2, run the way appendix B.3 runs it) agrees with ours."""
+"""cosgauss1995 is the model of the 1995 function file: Radiance's rcalc evaluating that very
+file (dissertation appendix B.2, run the way appendix B.3 runs it) agrees with ours;
+cosgauss is the same with its diffuse part kept non-negative (as the simulator's aerogel)."""
 import numpy as np
 import pytest
 
@@ -59,12 +60,19 @@ def test_cosgauss_equals_the_1995_function_file_evaluated_by_rcalc(tmp_path, the
     theta_out = 90.0 + 90.0 * np.sqrt(rng.uniform(0.0001, 1.0, 3000))
     phi_out = rng.uniform(0.0, 360.0, 3000)
     radiance = rcalc_b2(tmp_path, theta_in_deg, theta_out, phi_out)
-    ours = make_model("cosgauss").brtf_deg(B2_PARAMS, theta_in_deg, 0.0, theta_out, phi_out)
+    ours = make_model("cosgauss1995").brtf_deg(B2_PARAMS, theta_in_deg, 0.0, theta_out, phi_out)
     assert radiance.shape == ours.shape
     scale = np.maximum(np.abs(radiance), 1e-3)
     assert np.max(np.abs(ours - radiance) / scale) < 1e-6
     # the comparison covers the lobe and the cut-off beyond 90 deg from its axis
     assert np.ptp(ours) > 0.1 and np.any(ours < B2_PARAMS[0] + B2_PARAMS[1] * 0.5)
+    # cosgauss: the file's diffuse part m1 = a1 + a2 c^a3 where it is >= 0, and 0 (lobe only) below
+    clipped = make_model("cosgauss").brtf_deg(B2_PARAMS, theta_in_deg, 0.0, theta_out, phi_out)
+    c = np.abs(np.cos(np.radians(theta_out)))
+    m1 = B2_PARAMS[0] + B2_PARAMS[1] * c ** B2_PARAMS[2]
+    assert np.any(m1 < 0)
+    assert np.allclose(clipped, ours - np.minimum(m1, 0.0), rtol=1e-12, atol=1e-15)
+    assert np.all(clipped >= 0.0)
 
 
 def test_cosgauss_lobe_axis_is_tilted_by_ten_times_a6_degrees_in_the_plane_of_incidence():
@@ -90,6 +98,17 @@ def test_cosgauss_lobe_is_cut_off_at_ninety_degrees_from_its_axis():
         d = d if d[2] < 0 else np.cos(a) * axis - np.sin(a) * perp
         assert d[2] < 0
         assert m.brtf(p, x_in, d[None, :])[0] == pytest.approx(expected, abs=1e-12)
+
+
+def test_cosgauss_matches_the_simulated_aerogel_near_grazing_where_the_file_turns_negative():
+    # the simulator's aerogel (sim/gonio_sim/samples/aerogel.py) is max(0, m1) + m3 with these
+    # parameters at 30 deg; the verbatim file is -a1 = 0.0565 1/sr below it at grazing
+    theta_out = np.array([90.5, 91.0, 92.0, 93.0, 95.0])
+    file_ = make_model("cosgauss1995").brtf_deg(B2_PARAMS, 30.0, 0.0, theta_out, 0.0)
+    ours = make_model("cosgauss").brtf_deg(B2_PARAMS, 30.0, 0.0, theta_out, 0.0)
+    assert np.all(file_[:3] < 0.0) and np.all(ours >= 0.0)
+    lobe = make_model("cosgauss").brtf_deg([0.0, 0.0, 1.0] + B2_PARAMS[3:], 30.0, 0.0, theta_out, 0.0)
+    assert ours[:3] == pytest.approx(lobe[:3], rel=1e-12)
 
 
 def test_cosgauss_is_zero_on_the_other_side_and_finite_at_grazing():

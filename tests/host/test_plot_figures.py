@@ -72,3 +72,33 @@ def test_every_plot_is_written_as_png(fitted, tmp_path):
         save_mountain(tmp_path / "m.svg", model=rf.model, theta_in_deg=0.0)
     with pytest.raises(ValueError, match="scale"):
         save_mountain(tmp_path / "m.png", model=rf.model, theta_in_deg=0.0, scale="sqrt")
+
+
+def test_gonio_fit_then_gonio_plot_draws_the_residual_maps(tmp_path):
+    # `gonio fit` writes the per-point residuals by default, so `gonio plot --fit` can draw
+    # the residual map of every incidence; with --no-residuals it cannot, and draws the rest
+    import json
+
+    from gonio.cli import main
+    from gonio.storage.reduced import write_reduced
+    model = aerogel_like()
+    run = synthetic_run(model.brtf, [0, 30, 60], rng=3, azimuth_step_deg=15.0, sample_name="aerogel-like")
+    red = tmp_path / "run.h5"
+    write_reduced(red, run)
+    fit = tmp_path / "fit.json"
+    assert main(["fit", str(red), "--model", "cosgauss", "-o", str(fit)]) == 0
+    doc = json.loads(fit.read_text())
+    for inc in doc["incidences"]:
+        assert len(inc["residuals"]) == len(inc["point_index"]) == len(inc["outlier"]) == inc["n_points"]
+    out = tmp_path / "plots"
+    assert main(["plot", str(red), "--fit", str(fit), "-o", str(out)]) == 0
+    maps = sorted(out.glob("residuals_transmission_theta*.png"))
+    assert [p.name[:31] for p in maps] == [f"residuals_transmission_theta{t:05.1f}"[:31] for t in (0.0, 30.0, 60.0)]
+    for p in maps:
+        assert_png(p)
+    bare = tmp_path / "bare.json"
+    assert main(["fit", str(red), "--model", "cosgauss", "--no-residuals", "-o", str(bare)]) == 0
+    assert "residuals" not in json.loads(bare.read_text())["incidences"][0]
+    assert main(["plot", str(red), "--fit", str(bare), "-o", str(tmp_path / "plots2")]) == 0
+    assert not list((tmp_path / "plots2").glob("residuals_*.png"))
+    assert list((tmp_path / "plots2").glob("mountain_*.png"))

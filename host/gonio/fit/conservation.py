@@ -12,7 +12,7 @@ model gives L_out(x_out) = L * G(x_out) with
 so Abbe's law is G(x_out) <= 1 for every outgoing direction (computed for the
 transmission side and, if modelled, the reflection side).
 
-Negative values: the model (e.g. cosgauss with a negative a1 near grazing) is sampled on
+Negative values: the model (e.g. cosgauss1995 with a negative a1 near grazing) is sampled on
 a dense grid of theta_in, theta_out and azimuth difference and the most negative value
 reported.
 

@@ -8,7 +8,26 @@ chi^2 = sum ((f_i - model_i) / sigma_i)^2 is minimised with scipy's least_square
 2. points whose normalised residual exceeds `outlier_threshold` times the robust scale
    (1.4826 MAD, at least 1) are set aside;
 3. a refit with the linear loss on the rest, from the robust solution, whose Jacobian
-   (3-point differences) gives the covariance (J^T J)^-1.
+   (3-point differences) gives the formal covariance A = (J^T J)^-1 (sigma_formal).
+
+Uncertainties (sigma, covariance): the formal A assumes the per-point sigmas describe
+independent errors.  Two departures from that are measured on the residuals and, when
+significant, added:
+- chi^2 above its 99.7 % quantile for dof: A is scaled by chi^2/dof (covariance_scale),
+  the standard remedy when the model or the sigmas do not fully describe the scatter;
+- residuals offset line by line: the points are taken in their stored order (a reduced
+  file keeps the sweeps' order), cut into lines where consecutive directions jump, and
+  each line's relative offset d_l = sum(m r) / sum(m^2) (m = model / sigma) tested
+  against the white-noise expectation (Cochran's Q > its 99.7 % quantile); the between-
+  line variance s^2 (DerSimonian-Laird) then adds s^2 A U^T U A, U_l = sum over line l of
+  J m, the parameters' response to the lines' unknown offsets (line_offset_rel = s).
+  On the simulated rig the lamp's arc jumps offset whole sweeps by ~0.03-0.1 %, many
+  per-point sigmas (1.5e-4 relative); chi^2/dof scaling alone then understates the
+  shape parameters' sigmas by 10-30 times (lag-1 autocorrelation of the residuals 0.7).
+Separately, sigma_reference_scale is each parameter's one-sigma from the run's reference
+scale (TauBudget.sigma_reference / value: Sigma and the gain ratios, common to every
+point and every incidence): |A J^T m| times that relative sigma.  It is not in
+`covariance` (it would weight the incidences of the second stage by an error they share).
 
 Degenerate parameters are handled, not hidden: when an amplitude is not clearly
 significant (within 5 sigma of 0, or at its bound) the fit is repeated without its term;
@@ -62,6 +81,12 @@ class IncidenceFit:
     warnings: tuple = ()
     loss: str = "soft_l1"
     nfev: int = 0
+    sigma_formal: tuple = ()             # from the per-point sigmas alone, (J^T J)^-1
+    covariance_scale: float = 1.0        # chi^2/dof where it is significantly > 1, else 1
+    line_offset_rel: float = 0.0         # rms relative offset between lines added to the covariance
+    n_lines: int = 0                     # lines found in the point order (0: not examined)
+    sigma_reference_scale: tuple = ()    # (P,) from the run's common reference scale (not in covariance)
+    reference_scale_rel: float | None = None
 
     @property
     def side(self) -> str:
@@ -108,10 +133,17 @@ class IncidenceFit:
             "fixed": list(self.fixed), "at_bound": list(self.at_bound),
             "undetermined": list(self.undetermined), "warnings": list(self.warnings),
             "loss": self.loss, "nfev": int(self.nfev),
+            "sigma_formal": dict(zip(self.model.param_names, self.sigma_formal)) if self.sigma_formal else None,
+            "covariance_scale": float(self.covariance_scale),
+            "line_offset_rel": float(self.line_offset_rel), "n_lines": int(self.n_lines),
+            "sigma_reference_scale": (dict(zip(self.model.param_names, self.sigma_reference_scale))
+                                      if self.sigma_reference_scale else None),
+            "reference_scale_rel": self.reference_scale_rel,
         }
         if include_residuals:
             d["point_index"] = [int(i) for i in self.point_index]
-            d["residuals"] = [float(v) for v in self.residuals]
+            # 4 significant digits of a residual in sigma units are plenty for the maps
+            d["residuals"] = [float(f"{v:.4g}") for v in self.residuals]
             d["outlier"] = [bool(v) for v in self.outlier]
         return d
 
@@ -132,7 +164,16 @@ class IncidenceFit:
                    dof=int(d["dof"]), n_points=n, point_index=idx, residuals=res, outlier=out,
                    converged=bool(d["converged"]), message=d["message"], fixed=tuple(d["fixed"]),
                    at_bound=tuple(d["at_bound"]), undetermined=tuple(d["undetermined"]),
-                   warnings=tuple(d["warnings"]), loss=d["loss"], nfev=int(d["nfev"]))
+                   warnings=tuple(d["warnings"]), loss=d["loss"], nfev=int(d["nfev"]),
+                   sigma_formal=_names_tuple(d.get("sigma_formal"), names),
+                   covariance_scale=float(d.get("covariance_scale") or 1.0),
+                   line_offset_rel=float(d.get("line_offset_rel") or 0.0), n_lines=int(d.get("n_lines") or 0),
+                   sigma_reference_scale=_names_tuple(d.get("sigma_reference_scale"), names),
+                   reference_scale_rel=d.get("reference_scale_rel"))
+
+
+def _names_tuple(values: dict | None, names) -> tuple:
+    return tuple(values.get(k) for k in names) if isinstance(values, dict) else ()
 
 
 def side_points(inc: IncidenceBRTF, side: str) -> np.ndarray:
@@ -197,7 +238,7 @@ def fit_incidence(inc: IncidenceBRTF, model: Model | str, *, side: str | None = 
     if x0 is not None:
         starts = [model.clip_to_bounds(model.check_params(x0))]
     else:
-        starts = model.initial_guesses(frame, f, s)[:max(1, n_starts)]
+        starts = _distinct(model.initial_guesses(frame, f, s))[:max(1, n_starts)]
     for k, v in fixed.items():
         j = names.index(k)
         for st in starts:
@@ -206,6 +247,15 @@ def fit_incidence(inc: IncidenceBRTF, model: Model | str, *, side: str | None = 
     state = _Solver(model, frame, f, s, max_nfev)
     fixed_mask = np.array([n in fixed for n in names])
     notes: list[str] = []
+
+    # 0. a model with a kink (cosgauss's max(0, m1)) can stall in a local minimum from the
+    #    start values; its smooth variant, fitted first, gives it one more start
+    smooth = model.smooth_variant() if x0 is None else None
+    if smooth is not None:
+        smooth_state = _Solver(smooth, frame, f, s, max_nfev)
+        r = smooth_state.solve(starts[0], fixed_mask, loss, f_scale)
+        state.nfev += smooth_state.nfev
+        starts = starts + [smooth_state.full(r.x, fixed_mask, starts[0])]
 
     # 1. robust fit from each start
     best = None
@@ -276,6 +326,13 @@ def fit_incidence(inc: IncidenceBRTF, model: Model | str, *, side: str | None = 
     corr = _strong_correlations(names, cov)
     if corr:
         warnings.append("strongly correlated: " + "; ".join(corr))
+    budget = inc.tau if side == "transmission" else inc.rho
+    rel_ref = (float(budget.sigma_reference) / float(budget.value)
+               if budget is not None and budget.value and np.isfinite(budget.sigma_reference) else None)
+    unc = _uncertainty(model, res, fixed_mask, params, cov, state, keep, frame, chi2, dof, x_out, rel_ref)
+    sigma_formal = sig
+    cov, sig = unc["covariance"], unc["sigma"]
+    warnings.extend(unc["notes"])
     converged = bool(res.status > 0)
     message = res.message if converged else f"not converged: {res.message}"
     if np.count_nonzero(outlier):
@@ -287,7 +344,89 @@ def fit_incidence(inc: IncidenceBRTF, model: Model | str, *, side: str | None = 
                         message=message, fixed=tuple(n for n, m in zip(names, fixed_mask) if m and n not in degenerate)
                         + tuple(degenerate),
                         at_bound=tuple(at_bound), undetermined=tuple(undetermined), warnings=tuple(warnings),
-                        loss=loss, nfev=int(state.nfev))
+                        loss=loss, nfev=int(state.nfev), sigma_formal=tuple(sigma_formal),
+                        covariance_scale=unc["scale"], line_offset_rel=unc["line_offset_rel"],
+                        n_lines=unc["n_lines"], sigma_reference_scale=unc["sigma_reference_scale"],
+                        reference_scale_rel=rel_ref)
+
+
+def _distinct(starts) -> list[np.ndarray]:
+    """Start vectors without repeats (in their order)."""
+    out: list[np.ndarray] = []
+    for st in starts:
+        if not any(np.allclose(st, o, rtol=1e-9, atol=1e-12) for o in out):
+            out.append(st)
+    return out
+
+
+def point_lines(x_out: np.ndarray, jump_factor: float = 5.0, max_median_step_deg: float = 3.0) -> np.ndarray | None:
+    """Line label (0, 1, ...) of each direction (N, 3) taken in order: a new line starts
+    where consecutive directions are more than jump_factor times the median step apart.
+    None when the order does not look like lines (median step above max_median_step_deg,
+    e.g. points sorted by something else)."""
+    if len(x_out) < 3:
+        return None
+    step = np.degrees(np.arccos(np.clip(np.sum(x_out[1:] * x_out[:-1], axis=-1), -1.0, 1.0)))
+    med = float(np.median(step))
+    if not med < max_median_step_deg:
+        return None
+    start = np.zeros(len(x_out), dtype=int)
+    start[1:] = step > jump_factor * max(med, 1e-9)
+    return np.cumsum(start)
+
+
+def _uncertainty(model, res, fixed_mask, params, cov, state, keep, frame, chi2, dof, x_out, rel_ref) -> dict:
+    """The fit's covariance beyond the formal one (module docstring): chi^2/dof scaling,
+    line-by-line offsets, and the reference scale's share per parameter."""
+    names = model.param_names
+    P = model.n_params
+    notes: list[str] = []
+    free_idx = np.flatnonzero(~fixed_mask)
+    J = np.zeros((int(np.count_nonzero(keep)), P))
+    J[:, free_idx] = np.asarray(res.jac, dtype=float)
+    determined = np.diag(cov) > 0
+    J[:, ~determined] = 0.0
+    m = state.model.brtf_frame(params, frame)[keep] / state.s[keep]
+    r = state.residuals(params)[keep]
+    scale = 1.0
+    if dof > 0 and chi2 > chi2_dist.ppf(0.997, dof):
+        scale = chi2 / dof
+        notes.append(f"chi^2/dof = {scale:.3g}: the per-point sigmas do not cover the scatter about the model, "
+                     f"so the covariance is scaled by chi^2/dof (sigma by {np.sqrt(scale):.3g}); sigma_formal "
+                     f"is the unscaled one")
+    total = cov * scale
+    line_rel, n_lines = 0.0, 0
+    labels = point_lines(x_out[keep])
+    if labels is not None:
+        n_lines = int(labels.max()) + 1
+        w = np.bincount(labels, m * m, n_lines)
+        num = np.bincount(labels, m * r, n_lines)
+        ok = w > 0
+        w_s = w[ok] / scale                       # weights in units of the scaled sigma
+        d = num[ok] / w[ok]                        # each line's relative offset (model above data > 0)
+        n_ok = int(np.count_nonzero(ok))
+        if n_ok >= max(8, 2 * len(free_idx)):
+            dbar = float(np.sum(w_s * d) / np.sum(w_s))
+            q = float(np.sum(w_s * (d - dbar) ** 2))
+            if q > chi2_dist.ppf(0.997, n_ok - 1):
+                s2 = max(0.0, (q - (n_ok - 1)) / (np.sum(w_s) - np.sum(w_s ** 2) / np.sum(w_s)))
+                if s2 > 0.0:
+                    U = np.zeros((n_lines, P))
+                    np.add.at(U, labels, J * m[:, None])
+                    total = total + s2 * cov @ (U.T @ U) @ cov
+                    line_rel = float(np.sqrt(s2))
+                    notes.append(f"the residuals are offset line by line ({n_ok} lines, rms offset "
+                                 f"{100 * line_rel:.2g} % of the BRTF, Cochran's Q = {q:.3g} for {n_ok - 1} dof): "
+                                 f"the covariance includes these correlated offsets")
+    total = 0.5 * (total + total.T)
+    sig = tuple(float(np.sqrt(total[j, j])) if determined[j] and total[j, j] > 0 and np.isfinite(total[j, j])
+                else None for j in range(P))
+    sig_ref = ()
+    if rel_ref is not None and np.isfinite(rel_ref):
+        direction = cov @ (J.T @ m)               # d params / d (relative scale of the data)
+        sig_ref = tuple(float(abs(direction[j]) * rel_ref) if determined[j] else None for j in range(P))
+    return {"covariance": total, "sigma": sig, "scale": float(scale), "line_offset_rel": line_rel,
+            "n_lines": n_lines, "sigma_reference_scale": sig_ref, "notes": notes}
 
 
 class _Solver:

@@ -7,11 +7,20 @@ fit.json (format "gonio-fit", version 1), all angles in degrees, BRTF in 1/sr:
     incidences: [per-incidence fit: theta_in_deg, phi_in_deg, side, model, params{}, sigma{}
                  (null where fixed or undetermined), covariance, chi2, dof, chi2_per_dof,
                  n_points, n_outliers, residual_rms, residual_max_abs, converged, message,
-                 fixed[], at_bound[], undetermined[], warnings[], tau_model, ...]
+                 fixed[], at_bound[], undetermined[], warnings[], tau_model,
+                 sigma_formal{} (from the per-point sigmas alone), covariance_scale (chi^2/dof
+                 where significantly > 1, applied to covariance and sigma), line_offset_rel,
+                 n_lines (correlated line-by-line offsets included in covariance),
+                 sigma_reference_scale{} and reference_scale_rel (the run's common scale,
+                 not in covariance); with residuals (the default of `gonio fit`):
+                 point_index[], residuals[] ((model - data) / sigma), outlier[]]
     failures:   [{theta_in_deg, phi_in_deg, side, reason}]   incidences that could not be fitted
     summary:    [per incidence: tau/rho measured (TauBudget, if any) +- sigma, of the
-                 per-incidence fit, of the two-stage model; chi2_per_dof of the two-stage
-                 model on the incidence's data]
+                 per-incidence fit, of the two-stage model and its relative difference from
+                 the measured (tau_model_rel_diff); chi2 per point of the two-stage model on
+                 the incidence's data]
+    warnings:   [text]  what a user must know: a two-stage model whose tau_dh misses the
+                 measured (stage 2), per-incidence chi^2/dof far above 1
     model:      the two-stage model (format "gonio-two-stage-model", see models/two_stage.py)
     checks:     {energy, abbe, negativity}: rows, violations, ok
 
@@ -62,6 +71,7 @@ class RunFit:
     checks: dict[str, CheckReport]
     summary: list[dict]
     settings: dict
+    warnings: list[str] = dataclasses.field(default_factory=list)
 
     def fits_for(self, side: str) -> list[IncidenceFit]:
         return [f for f in self.fits if f.side == side]
@@ -80,6 +90,7 @@ class RunFit:
             "incidences": incs,
             "failures": [dataclasses.asdict(x) for x in self.failures],
             "summary": self.summary,
+            "warnings": list(self.warnings),
             "model": self.model.to_dict(),
             "checks": {k: v.to_dict() for k, v in self.checks.items()},
         }
@@ -171,16 +182,54 @@ def fit_run(run: ReducedRun, model: str = "cosgauss", *, reflection_model: str |
                 row[f"{key}_fit"] = fit.hemispherical()[0]
             if two.part(side) is not None and 0.0 <= inc.theta_in_deg < 90.0:
                 row[f"{key}_model"] = hemispherical(two, side, inc.theta_in_deg, inc.phi_in_deg)[0]
+            if row.get(f"{key}_model") is not None and row.get(f"{key}_measured"):
+                row[f"{key}_model_rel_diff"] = row[f"{key}_model"] / row[f"{key}_measured"] - 1.0
         chi2, n = model_chi2(two, inc, specs)
         row["model_chi2_per_point"] = chi2 / n if n else None
         summary.append(row)
+    warnings = stage2_warnings(summary)
+    for f in fits:
+        if f.chi2_per_dof is not None and f.covariance_scale > 1.0:
+            warnings.append(f"theta_in={f.theta_in_deg:g} deg, {f.side}: chi^2/dof = {f.chi2_per_dof:.3g}; "
+                            f"the parameter covariance is scaled by it"
+                            + (f" and includes line-by-line offsets of {100 * f.line_offset_rel:.2g} %"
+                               if f.line_offset_rel > 0 else ""))
     checks = {}
     if run_checks:
         checks = {"energy": check_energy(two), "abbe": check_abbe(two), "negativity": check_negativity(two)}
     settings = {"model": model, "reflection_model": reflection_model, "degree": degree if not isinstance(degree, dict)
-                else dict(degree), "loss": loss, "f_scale": f_scale, "outlier_threshold": outlier_threshold}
+                else dict(degree), "loss": loss, "f_scale": f_scale, "outlier_threshold": outlier_threshold,
+                "covariance": COVARIANCE_NOTE}
     return RunFit(sample_name=run.sample_name, fits=fits, failures=failures, model=two, checks=checks,
-                  summary=summary, settings=settings)
+                  summary=summary, settings=settings, warnings=warnings)
+
+
+STAGE2_REL_TOLERANCE = 0.01
+COVARIANCE_NOTE = ("per incidence: the formal (J^T J)^-1 of the per-point sigmas (sigma_formal), scaled by "
+                   "chi^2/dof where chi^2 exceeds its 99.7 % quantile (covariance_scale), plus the effect of "
+                   "line-by-line offsets of the residuals where they are significant (line_offset_rel); the run's "
+                   "common reference scale separately (sigma_reference_scale); fit/per_incidence.py")
+
+
+def stage2_warnings(summary: list[dict], rel_tolerance: float = STAGE2_REL_TOLERANCE) -> list[str]:
+    """A warning per incidence and side where the two-stage model's tau_dh (rho_dh) misses
+    the measured one by more than rel_tolerance and 3 of its sigma: each parameter is fitted
+    against theta_in alone, so small misses of several parameters can add up."""
+    out = []
+    for row in summary:
+        for key in ("tau", "rho"):
+            model, meas = row.get(f"{key}_model"), row.get(f"{key}_measured")
+            if model is None or not meas:
+                continue
+            diff = model - meas
+            sigma = row.get(f"{key}_measured_sigma") or 0.0
+            if abs(diff) > max(rel_tolerance * abs(meas), 3.0 * sigma):
+                fit = row.get(f"{key}_fit")
+                fit_txt = f"; the per-incidence fit gives {fit:.4g}" if fit is not None else ""
+                out.append(f"stage 2: at theta_in={row['theta_in_deg']:g} deg the two-stage model's {key}_dh "
+                           f"is {model:.4g}, measured {meas:.4g} +- {sigma:.2g} ({100 * diff / meas:+.1f} %)"
+                           f"{fit_txt}: its parameter curves do not reproduce this incidence (try --degree 3)")
+    return out
 
 
 def read_fit_json(path) -> tuple[TwoStageModel, list[IncidenceFit], dict]:

@@ -3,14 +3,22 @@ cubic polynomial in theta_in (dissertation fig. 6.15), weighted by the parameter
 
 degree: 1, 3, 'auto' or {parameter: degree}.  'auto' takes the cubic when at least five
 incidences determine the parameter and the cubic lowers chi^2 by more than 4 (Akaike's
-criterion for two more coefficients), else the linear.  With fewer incidences than a
-degree needs, the degree drops (to a constant for a single incidence) and the curve says
-so in its note.  Incidences where a parameter was fixed, undetermined or the fit did not
+criterion for two more coefficients), else the linear.  With three or four incidences
+'auto' keeps the line only where it is consistent with the fitted values (chi^2 below its
+99.7 % quantile), else it takes the cubic, which then drops to the polynomial through the
+incidences: the parameters of a nonlinear curve (aerogel's a5 falls from 1.84 at 0 deg to
+0.56 at 30 and 0.31 at 60) weighted by their small sigmas pull a line far from every
+incidence, and since each parameter is weighted alone, the combined model's tau_dh can
+miss the measured one by 7-20 % (the demo's 0.470 vs 0.438 at 0 deg, 0.302 vs 0.251 at
+30).  run_fit compares that tau_dh with the measured one and warns.  With fewer
+incidences than a degree needs, the degree drops (to a constant for a single incidence)
+and the curve says so in its note.  Incidences where a parameter was fixed, undetermined or the fit did not
 converge do not enter that parameter's curve.
 """
 from __future__ import annotations
 
 import numpy as np
+from scipy.stats import chi2 as chi2_dist
 
 from ..models.two_stage import X_SCALE_DEG, ParameterCurve, SideModel
 from .per_incidence import IncidenceFit
@@ -44,6 +52,14 @@ def fit_parameter_curve(name: str, theta_in_deg, values, sigmas, degree="auto") 
             c1, chi1 = _weighted_polyfit(x, v, w, 1)
             c3, chi3 = _weighted_polyfit(x, v, w, 3)
             deg = 3 if chi1 - chi3 > 4.0 else 1
+        elif n_distinct >= 3:
+            c1, chi1 = _weighted_polyfit(x, v, w, 1)
+            dof1 = v.size - 2
+            if have_sigma and chi1 > chi2_dist.ppf(0.997, dof1):
+                deg = 3
+                notes.append(f"auto: the line misses the fitted values (chi^2/dof = {chi1 / dof1:.3g}), so the cubic")
+            else:
+                deg = 1
         else:
             deg = 1
     else:

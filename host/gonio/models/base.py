@@ -134,6 +134,11 @@ class Model(abc.ABC):
         return forward_direction(x_in, self.side)
 
     # --- fitting support --------------------------------------------------------------
+    def smooth_variant(self) -> "Model | None":
+        """A model with the same parameters and no kink, fitted first to give this one a
+        start (None: not needed)."""
+        return None
+
     @abc.abstractmethod
     def initial_guesses(self, frame: SideFrame, values: np.ndarray, sigma: np.ndarray) -> list[np.ndarray]:
         """Start vectors for a fit to `values` (1/sr) at the frame's directions, best first."""

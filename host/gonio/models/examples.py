@@ -3,7 +3,8 @@ the documentation (not measurements).
 
 AEROGEL_1995: the cosgauss parameters the dissertation reports for aerogel (1.8 cm
 granulate between float glass, sample "interpane+aerogel+hor") at theta_in = 0 and 30 deg.
-Its a1 < 0 makes the BRTF negative near grazing, which the checks report.
+Its a1 < 0 makes the verbatim 1995 formula (cosgauss1995) negative near grazing, which the
+checks report; cosgauss keeps the diffuse part >= 0.
 
 aerogel_like(): a two-stage cosgauss model shaped like fig. 6.15 (peak moving toward the
 normal at large theta_in), but with a1 > 0 so that it is physical everywhere.

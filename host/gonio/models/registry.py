@@ -2,7 +2,8 @@
 
 A specification is one term or several joined by '+':
 
-    cosgauss                    the 1995 cosgauss model (cosgauss.py)
+    cosgauss                    the 1995 cosgauss model, its diffuse part kept >= 0 (cosgauss.py)
+    cosgauss1995                the 1995 function file verbatim (negative near grazing if a1 < 0)
     trans                       Radiance 'trans' as a BRTF (radiance_trans.py); alias radiance_trans
     lambert                     constant BRTF r_hh / pi
     gauss                       Gaussian lobe about the tilted forward direction
@@ -28,7 +29,7 @@ from .polynomial import PolynomialSum
 from .radiance_trans import RadianceTrans
 from .sum import SumModel
 
-MODEL_NAMES = ("cosgauss", "trans", "lambert", "gauss", "cospowN", "cospowreal", "polyN", "polyflatN")
+MODEL_NAMES = ("cosgauss", "cosgauss1995", "trans", "lambert", "gauss", "cospowN", "cospowreal", "polyN", "polyflatN")
 
 _TERM = re.compile(r"^(?P<name>cosgauss|trans|radiance_trans|lambert|gauss|cospowreal|cospow|polyflat|poly)"
                    r"(?P<order>\d*)(?P<scatter>_scatter)?$")
@@ -41,6 +42,8 @@ def _make_term(term: str, side: str) -> Model:
                          f"(N an order, optional suffix _scatter for cospow/poly)")
     name, order, scatter = m.group("name"), m.group("order"), bool(m.group("scatter"))
     variable = "scatter" if scatter else "normal"
+    if name == "cosgauss" and order == "1995" and not scatter:
+        return CosGauss(side, clip_diffuse=False)
     takes_order = name in ("cospow", "poly", "polyflat")
     if takes_order and not order:
         raise ValueError(f"model term {term!r} needs an order, e.g. {name}2")
