@@ -424,6 +424,8 @@ def cmd_export(args) -> int:
     from .export.formats import NEEDS_MODEL, write_export
     run = None
     model = args.fit
+    if args.format in NEEDS_MODEL and model is None and len(args.files) == 1 and args.files[0].endswith(".json"):
+        model = args.files[0]          # `gonio export fit.json --format ...` means --fit fit.json
     if args.format in NEEDS_MODEL and model is None:
         raise UsageError(f"--format {args.format} is written from a fitted model: give --fit fit.json "
                          f"(make one with `gonio fit FILE --model cosgauss -o fit.json`)")
@@ -432,8 +434,16 @@ def cmd_export(args) -> int:
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     options = {}
     if args.theta_in is not None:
+        if args.format != "directions":
+            raise UsageError("--theta-in is for --format directions")
         options["theta_in_deg"] = args.theta_in
+    if args.tolerance is not None:
+        if args.format not in ("directions", "tensor-tree"):
+            raise UsageError("--tolerance is for --format directions and tensor-tree")
+        options["tolerance"] = args.tolerance
     res = write_export(args.format, args.output, model=model, run=run, **options)
+    for w in res.get("warnings") or []:
+        print(f"warning: {w}", file=sys.stderr)
     _emit(args, res, f"{args.format} written to {args.output}")
     return 0
 
@@ -533,7 +543,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("files", nargs="*", help="reduced file (for pabopto, csv)")
     p.add_argument("--format", required=True, help="radiance-cal, klems-xml, tensor-tree, pabopto, csv, directions")
     p.add_argument("--fit", help="fit.json (for radiance-cal, klems-xml, tensor-tree, directions)")
-    p.add_argument("--theta-in", type=float, help="incidence for `directions`")
+    p.add_argument("--theta-in", type=float, help="incidence for `directions` (default 0)")
+    p.add_argument("--tolerance", type=float,
+                   help="directions, tensor-tree: interpolation error allowed, a fraction of the maximum (default 0.02)")
     p.add_argument("-o", "--output", required=True)
     p.set_defaults(fn=cmd_export)
     p = common(sub.add_parser("plot", help="mountain views, in-plane cuts, parameters, residuals (PNG)"), bus=False)

@@ -36,3 +36,24 @@ def test_direction_list_round_trips_the_directions(tmp_path):
     assert data.shape == (disc.n_directions, 3)
     assert np.all(data[:, 0] >= 90.0)
     assert np.allclose(data[:, 2], f(unit_vectors_deg(data[:, 0], data[:, 1])), rtol=1e-6, atol=1e-9)
+
+
+def test_direction_list_export_reports_its_error_curve_and_a_depth_beyond_the_cap(tmp_path):
+    from gonio.export.formats import write_export
+    from gonio.models.examples import two_stage_from
+    peaked = two_stage_from("lambert+gauss", {"lambert.r_hh": [0.2], "gauss.amplitude": [5.0],
+                                             "gauss.width_deg": [1.5], "gauss.tilt_deg": [0.0]})
+    res = write_export("directions", tmp_path / "dirs.txt", model=peaked, theta_in_deg=20.0, tolerance=0.02)
+    curve = res["curve"]
+    assert [r["tolerance"] for r in curve] == [0.1, 0.05, 0.02, 0.01]
+    assert [r["n_directions"] for r in curve] == sorted(r["n_directions"] for r in curve)
+    chosen = next(r for r in curve if r["tolerance"] == 0.02)
+    assert chosen["n_directions"] == res["n_directions"] and chosen["max_rel"] == res["max_rel"]
+    text = (tmp_path / "dirs.txt").read_text()
+    assert "# error curve" in text
+    for r in curve:
+        assert f"#   {r['tolerance']:g} {r['n_directions']} " in text
+    assert res["warnings"] and "caps it at 7" in res["warnings"][0]
+    assert "# warning: " in text
+    header = text.splitlines().index("theta_out_deg phi_out_deg brtf_per_sr")
+    assert all(ln.startswith("#") for ln in text.splitlines()[:header])

@@ -41,6 +41,11 @@ def test_depth_follows_the_adaptive_discretisation():
     smooth = two_stage_from("cospow2", {"a0": [0.05], "a1": [0.05], "a2": [0.05]})
     peaked = two_stage_from("lambert+gauss", {"lambert.r_hh": [0.2], "gauss.amplitude": [5.0],
                                              "gauss.width_deg": [1.5], "gauss.tilt_deg": [0.0]})
-    d_smooth, _ = depth_for(smooth, 0.02)
-    d_peaked, why = depth_for(peaked, 0.02)
+    smooth_warnings, peaked_warnings = [], []
+    d_smooth, _ = depth_for(smooth, 0.02, warnings=smooth_warnings)
+    d_peaked, why = depth_for(peaked, 0.02, warnings=peaked_warnings)
     assert d_smooth < d_peaked and "directions" in why
+    # a 1.5-deg lobe needs finer cells than the depth-7 cap: said, not clipped silently
+    assert d_peaked == 7 and not smooth_warnings
+    assert peaked_warnings and all("capped at 7" in why for _ in peaked_warnings)
+    assert all("need tensor-tree depth" in w and "at the cap 7" in w for w in peaked_warnings)

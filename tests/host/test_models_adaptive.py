@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from gonio.models import make_model, unit_vectors_deg
-from gonio.models.adaptive import achieved_error, adapt, interpolate, tensor_tree_depth, uniform
+from gonio.models.adaptive import (achieved_error, adapt, error_curve, interpolate, tensor_tree_depth,
+                                   tensor_tree_depth_needed, uniform)
 
 X_IN = unit_vectors_deg(30.0, 0.0)
 COSGAUSS_30 = [0.01, 0.16, 0.567, 0.0567, 1.333, 0.054]
@@ -81,3 +82,33 @@ def test_bad_arguments_are_refused():
         adapt(cosgauss, "transmission", 0.0)
     with pytest.raises(ValueError, match="side"):
         adapt(cosgauss, "sideways", 0.01)
+
+
+def test_error_curve_falls_as_directions_grow_and_keeps_each_stated_tolerance():
+    tolerances = (0.1, 0.05, 0.02, 0.01)
+    curve = error_curve(cosgauss, "transmission", tolerances=tolerances, uniform_levels=(2, 3, 4, 5, 6))
+    rows = curve["adaptive"]
+    print("tolerance  directions  max_rel  rms_rel  depth(needed)")
+    for r in rows:
+        print(f"{r['tolerance']:8g}  {r['n_directions']:9d}  {r['max_rel']:.4f}  {r['rms_rel']:.5f}  "
+              f"{r['tensor_tree_depth']}({r['tensor_tree_depth_needed']})")
+    assert [r["tolerance"] for r in rows] == list(tolerances)
+    n = [r["n_directions"] for r in rows]
+    assert all(a < b for a, b in zip(n, n[1:])), n
+    err = [r["max_rel"] for r in rows]
+    assert all(a > b for a, b in zip(err, err[1:])), err
+    assert all(r["rms_rel"] < r["max_rel"] for r in rows)
+    # the stated error holds on independent directions, interpolated over their own
+    # Delaunay triangulation rather than the subdivision's triangles: 5 % leeway for that
+    assert all(r["max_rel"] <= 1.05 * r["tolerance"] for r in rows), err
+    depth = [r["tensor_tree_depth"] for r in rows]
+    assert depth == sorted(depth)
+    assert all(r["tensor_tree_depth"] == min(7, max(3, r["tensor_tree_depth_needed"])) for r in rows)
+    u = curve["uniform"]
+    assert all(a["n_directions"] < b["n_directions"] and a["max_rel"] > b["max_rel"] for a, b in zip(u, u[1:]))
+
+
+def test_depth_beyond_the_cap_is_visible():
+    axis = -X_IN
+    disc = adapt(narrow_lobe, "transmission", 0.02, peak_directions=axis)
+    assert tensor_tree_depth_needed(disc) > 7 and tensor_tree_depth(disc) == 7

@@ -17,12 +17,14 @@ import pathlib
 
 import numpy as np
 
-from ..models.adaptive import achieved_error, adapt
+from ..models.adaptive import (TENSOR_TREE_MAX_DEPTH, achieved_error, adapt, error_curve, tensor_tree_depth,
+                               tensor_tree_depth_needed)
 from ..models.directions import forward_direction, unit_vectors_deg
 from ..models.two_stage import TwoStageModel
 
 FORMATS = ("radiance-cal", "klems-xml", "tensor-tree", "pabopto", "csv", "directions")
 NEEDS_MODEL = {"radiance-cal", "klems-xml", "tensor-tree", "directions"}
+CURVE_TOLERANCES = (0.1, 0.05, 0.02, 0.01)
 
 
 def _model(model) -> tuple[TwoStageModel, str]:
@@ -59,7 +61,7 @@ def write_export(fmt: str, out, *, model=None, run=None, **options) -> dict:
         from .tensor_tree import write_tensor_tree
         res = write_tensor_tree(two, out, source=source, **options)
         return {"format": fmt, "path": str(res.path), "depth": res.depth, "depth_from": res.depth_from,
-                "command": res.command}
+                "command": res.command, "warnings": res.warnings}
     if fmt == "pabopto":
         from .pabopto import write_pabopto
         res = write_pabopto(run, out, **options)
@@ -77,6 +79,23 @@ def write_export(fmt: str, out, *, model=None, run=None, **options) -> dict:
     func = lambda d: np.maximum(two.brtf(x_in, d), 0.0)
     disc = adapt(func, side, tolerance, peak_directions=forward_direction(x_in, side),
                  max_level=int(options.get("max_level", 9)))
-    err = achieved_error(disc, func, extra_test=forward_direction(x_in, side))
-    path = write_direction_list(disc, out, achieved=err, theta_in_deg=theta_in, phi_in_deg=phi_in)
-    return {"format": fmt, "path": str(path), **err}
+    peak = forward_direction(x_in, side)
+    err = achieved_error(disc, func, extra_test=peak)
+    curve = None
+    if options.get("curve", True):
+        # number of directions against achieved error: the same model at the other tolerances
+        others = tuple(t for t in CURVE_TOLERANCES if not np.isclose(t, tolerance))
+        curve = error_curve(func, side, tolerances=others, peak_directions=peak, uniform_levels=(),
+                            max_level=int(options.get("max_level", 9)))["adaptive"]
+        curve.append({"tolerance": tolerance, "n_directions": disc.n_directions, "max_rel": err["max_rel"],
+                      "rms_rel": err["rms_rel"], "tensor_tree_depth": tensor_tree_depth(disc),
+                      "tensor_tree_depth_needed": tensor_tree_depth_needed(disc)})
+        curve.sort(key=lambda r: -r["tolerance"])
+    warnings = []
+    needed = tensor_tree_depth_needed(disc)
+    if needed > TENSOR_TREE_MAX_DEPTH:
+        warnings.append(f"these directions' finest edge ({disc.finest_edge_deg():.2f} deg) needs tensor-tree "
+                        f"depth {needed}; `--format tensor-tree` caps it at {TENSOR_TREE_MAX_DEPTH}")
+    path = write_direction_list(disc, out, achieved=err, theta_in_deg=theta_in, phi_in_deg=phi_in, curve=curve,
+                                warnings=warnings)
+    return {"format": fmt, "path": str(path), **err, "curve": curve, "warnings": warnings}

@@ -16,7 +16,7 @@ import tempfile
 
 import numpy as np
 
-from ..models.adaptive import adapt, tensor_tree_depth
+from ..models.adaptive import TENSOR_TREE_MAX_DEPTH, adapt, tensor_tree_depth, tensor_tree_depth_needed
 from ..models.directions import forward_direction, unit_vectors_deg
 from ..models.two_stage import TwoStageModel
 from .radiance_cal import write_radiance_cal
@@ -29,10 +29,14 @@ class TensorTreeExport:
     depth: int
     depth_from: str                   # "given" or the adaptive discretisation's summary
     command: list[str]
+    warnings: list[str] = dataclasses.field(default_factory=list)
 
 
-def depth_for(model: TwoStageModel, tolerance: float = 0.02, theta_in_deg=None) -> tuple[int, str]:
-    """Tensor-tree depth from the adaptive discretisation of the transmission at each theta_in."""
+def depth_for(model: TwoStageModel, tolerance: float = 0.02, theta_in_deg=None, warnings: list | None = None
+              ) -> tuple[int, str]:
+    """Tensor-tree depth from the adaptive discretisation of the transmission at each theta_in,
+    capped at TENSOR_TREE_MAX_DEPTH; where the discretisation needs more, a warning is
+    appended to `warnings` (and the summary says so)."""
     thetas = theta_in_deg if theta_in_deg is not None else sorted({model.theta_in_range_deg[0],
                                                                   0.5 * sum(model.theta_in_range_deg),
                                                                   model.theta_in_range_deg[1]})
@@ -43,15 +47,25 @@ def depth_for(model: TwoStageModel, tolerance: float = 0.02, theta_in_deg=None) 
         disc = adapt(lambda d: np.maximum(model.brtf(x_in, d), 0.0), side, tolerance,
                      peak_directions=forward_direction(x_in, side), max_level=8)
         depths.append(tensor_tree_depth(disc))
-        notes.append(f"theta_in {t:g}: {disc.n_directions} directions, finest edge {disc.finest_edge_deg():.2f} deg")
+        needed = tensor_tree_depth_needed(disc)
+        notes.append(f"theta_in {t:g}: {disc.n_directions} directions, finest edge {disc.finest_edge_deg():.2f} deg"
+                     + (f" (needs depth {needed}, capped at {TENSOR_TREE_MAX_DEPTH})"
+                        if needed > TENSOR_TREE_MAX_DEPTH else ""))
+        if needed > TENSOR_TREE_MAX_DEPTH and warnings is not None:
+            warnings.append(f"theta_in {t:g} deg: the adaptive discretisation to {tolerance:g} of the maximum has "
+                            f"edges of {disc.finest_edge_deg():.2f} deg, which need tensor-tree depth {needed}; "
+                            f"the tree is built at the cap {TENSOR_TREE_MAX_DEPTH} (cells ~"
+                            f"{np.degrees(2.0 / 2 ** TENSOR_TREE_MAX_DEPTH):.2f} deg), so finer features are "
+                            f"averaged over a cell")
     return max(depths), f"adaptive discretisation to {tolerance:g} of the maximum: " + "; ".join(notes)
 
 
 def write_tensor_tree(model: TwoStageModel, path, *, depth: int | None = None, cull_percent: float = 90.0,
                       tolerance: float = 0.02, source: str = "") -> TensorTreeExport:
     """Write a TensorTree3 BSDF XML for `model` with bsdf2ttree (see the module docstring)."""
+    warnings: list[str] = []
     if depth is None:
-        depth, why = depth_for(model, tolerance)
+        depth, why = depth_for(model, tolerance, warnings=warnings)
     else:
         why = "given"
     if not (2 <= int(depth) <= 9):
@@ -65,4 +79,5 @@ def write_tensor_tree(model: TwoStageModel, path, *, depth: int | None = None, c
     if "<WindowElement" not in proc.stdout:
         raise RadianceToolError(f"bsdf2ttree wrote no BSDF XML: {proc.stderr.strip()}")
     path.write_text(proc.stdout)
-    return TensorTreeExport(path=path, depth=int(depth), depth_from=why, command=["bsdf2ttree", *args])
+    return TensorTreeExport(path=path, depth=int(depth), depth_from=why, command=["bsdf2ttree", *args],
+                            warnings=warnings)

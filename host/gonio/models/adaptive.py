@@ -65,13 +65,22 @@ class Discretisation:
         return float(np.degrees(np.arccos(c)).min())
 
 
-def tensor_tree_depth(disc: Discretisation, lowest: int = 3, highest: int = 7) -> int:
-    """bsdf2ttree -g depth whose finest cell is no larger than the finest triangle edge:
-    a tensor-tree cell at depth N spans about 2 / 2^N radians near the normal (the unit
-    square maps onto the unit disc of sin(theta))."""
+TENSOR_TREE_MAX_DEPTH = 7
+
+
+def tensor_tree_depth_needed(disc: Discretisation) -> int:
+    """bsdf2ttree -g depth whose finest cell is no larger than the finest triangle edge,
+    without any cap: a tensor-tree cell at depth N spans about 2 / 2^N radians near the
+    normal (the unit square maps onto the unit disc of sin(theta))."""
     edge_rad = np.radians(disc.finest_edge_deg())
-    depth = int(np.ceil(np.log2(2.0 / max(edge_rad, 1e-9))))
-    return int(np.clip(depth, lowest, highest))
+    return int(np.ceil(np.log2(2.0 / max(edge_rad, 1e-9))))
+
+
+def tensor_tree_depth(disc: Discretisation, lowest: int = 3, highest: int = TENSOR_TREE_MAX_DEPTH) -> int:
+    """tensor_tree_depth_needed clipped to [lowest, highest]: a rank-3 tree of depth 8
+    has 4^8 x 4^8 / 2 leaves at most, beyond what bsdf2ttree builds in reasonable time and
+    memory.  Callers that clip should say so (tensor_tree.depth_for warns)."""
+    return int(np.clip(tensor_tree_depth_needed(disc), lowest, highest))
 
 
 class _Mesh:
@@ -342,15 +351,18 @@ def uniform(func, side: str, level: int, peak_directions=None) -> Discretisation
 def error_curve(func, side: str, tolerances=(0.1, 0.05, 0.02, 0.01, 0.005), peak_directions=None,
                 uniform_levels=(2, 3, 4, 5, 6, 7), **kw) -> dict:
     """Number of directions against achieved error, adaptive and uniform subdivision:
-    {'adaptive': [{tolerance, n_directions, max_rel, rms_rel, tensor_tree_depth}],
-     'uniform': [{level, n_directions, max_rel, rms_rel}]}."""
+    {'adaptive': [{tolerance, n_directions, max_rel, rms_rel, tensor_tree_depth,
+                   tensor_tree_depth_needed}],
+     'uniform': [{level, n_directions, max_rel, rms_rel}]}.
+    The direction-list export writes the adaptive rows into its header."""
     extra = peak_directions
     out = {"adaptive": [], "uniform": []}
     for tol in tolerances:
         d = adapt(func, side, tol, peak_directions=peak_directions, **kw)
         e = achieved_error(d, func, extra_test=extra)
         out["adaptive"].append({"tolerance": tol, "n_directions": d.n_directions, "max_rel": e["max_rel"],
-                                "rms_rel": e["rms_rel"], "tensor_tree_depth": tensor_tree_depth(d)})
+                                "rms_rel": e["rms_rel"], "tensor_tree_depth": tensor_tree_depth(d),
+                                "tensor_tree_depth_needed": tensor_tree_depth_needed(d)})
     for level in uniform_levels:
         d = uniform(func, side, level, peak_directions=peak_directions)
         e = achieved_error(d, func, extra_test=extra)
