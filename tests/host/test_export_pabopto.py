@@ -16,15 +16,32 @@ SMOOTH = two_stage_from("lambert+gauss", {"lambert.r_hh": [0.3], "gauss.amplitud
                                            "gauss.width_deg": [10.0], "gauss.tilt_deg": [0.0]})
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name, model, rel", [
-    # Radiance's radial-basis representation loses energy where the BRTF rises steeply
-    # toward grazing (cosgauss with a3 < 1); a frame, side or DSF/BSDF mistake would be
-    # off by tens of percent
+# tau_dh through Radiance, theta_in 0 .. 60 deg (rerun with -s to print the table; the
+# numbers are in docs/exports.md section 3):
+#   Klems: our own Klems export read by Radiance's BSDF library / the model's tau_dh.
+#     A Klems element is the model averaged over its incident and outgoing patches, so
+#     the only difference is tau_dh averaged over the incident patch (10-15 deg wide; the
+#     normal patch 0-5 deg): <= 1.5 % here (0.986 at normal incidence for aerogel-like,
+#     whose lobe makes tau_dh fall fastest there).  Asserted at 1.5 %.
+#   pab-opto: pabopto2bsdf -t on our pab-opto files, then bsdf2klems, / our Klems export
+#     (the same basis, so its discretisation cancels): what Radiance's radial-basis fit of
+#     the points keeps.  It loses 4-10 % for aerogel-like and 0-3 % for lambert+gauss.
+#     That loss is pabopto2bsdf's, not the basis's: it changes with the points' layout
+#     (the same model on a 5-deg grid loses 1.4 %, on a 2.5-deg grid 4.4 %) and with
+#     -g A it turns into a 3-5 % gain.  Asserted as a loss of at most the measured one
+#     plus 2 % (12 % and 5 %) and a gain of at most 2 % (lambert+gauss gains 0.8 % at
+#     10 deg); a frame, side or DSF/BSDF mistake of ours would be off by tens of percent.
+PABOPTO_CASES = [
     ("aerogel-like", aerogel_like(), 0.12),
-    ("lambert+gauss", SMOOTH, 0.04),
-])
-def test_pabopto2bsdf_and_bsdf2klems_reproduce_our_transmittances(tmp_path, name, model, rel):
+    ("lambert+gauss", SMOOTH, 0.05),
+]
+KLEMS_DISCRETISATION = 0.015
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, model, max_loss", PABOPTO_CASES)
+def test_pabopto2bsdf_and_bsdf2klems_reproduce_our_transmittances(tmp_path, name, model, max_loss):
+    from gonio.export.klems_xml import write_klems_xml
     run = synthetic_run(model.brtf, [0, 15, 30, 45, 60, 75], rng=5, azimuth_step_deg=5.0)
     out = write_pabopto(run, tmp_path / "pab", sides=("transmission",))
     assert not [w for w in out.warnings if "theta_in = 0" in w]
@@ -35,13 +52,19 @@ def test_pabopto2bsdf_and_bsdf2klems_reproduce_our_transmittances(tmp_path, name
     xml.write_text(run_tool("bsdf2klems", ["-p", "-n", "128", str(sir)]).stdout)
     report = check_bsdf(xml)
     assert report["type"] == "Klems_Full"
+    ours_xml = write_klems_xml(model, tmp_path / "ours_klems.xml").path
     thetas = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0)
-    values = direct_hemispherical(xml, [(180.0 - t, 0.0) for t in thetas])
-    print(f"{name}: theta_in  pabopto2bsdf+bsdf2klems  ours  ratio")
-    for theta, radiance in zip(thetas, values):
-        tau = hemispherical(model, "transmission", theta)[0]
-        print(f"{theta:6.1f}  {radiance:.4f}  {tau:.4f}  {radiance / tau:.3f}")
-        assert radiance == pytest.approx(tau, rel=rel)
+    directions = [(180.0 - t, 0.0) for t in thetas]
+    via_pabopto = direct_hemispherical(xml, directions)
+    klems = direct_hemispherical(ours_xml, directions)
+    taus = [hemispherical(model, "transmission", t)[0] for t in thetas]
+    rows = [f"{t:4.0f}  {tau:.4f}  {k:.4f} ({k / tau:.3f})  {v:.4f} ({v / k:.3f})"
+            for t, tau, k, v in zip(thetas, taus, klems, via_pabopto)]
+    table = f"{name}: theta_in  tau_dh  our Klems (/tau_dh)  pab-opto route (/our Klems)\n" + "\n".join(rows)
+    print(table)
+    for tau, k, v in zip(taus, klems, via_pabopto):
+        assert k == pytest.approx(tau, rel=KLEMS_DISCRETISATION), table
+        assert 1.0 - max_loss <= v / k <= 1.02, table
 
 
 def test_written_files_read_back_to_the_same_points(tmp_path):
