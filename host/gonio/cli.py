@@ -244,7 +244,10 @@ def cmd_measure(args) -> int:
     if not spec.simulated and args.seed is not None:
         raise UsageError("--seed is for the simulator (--bus sim); a real rig has no seed")
     _banner(console, spec)
-    opts = MeasureOptions(args.sample, thetas, args.phi_in, args.rate or 2000, args.notes or "",
+    # --rate is the strategy's (make_strategy); the calibration plans keep their own rate,
+    # or a slow rate would leave the narrow reference beam with a few samples (Sigma 9 %
+    # uncertain and tau 12 % low at 50 Hz)
+    opts = MeasureOptions(args.sample, thetas, args.phi_in, notes=args.notes or "",
                           peak_block=not args.no_peak_block)
     with Device(spec) as dev:
         with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("rig time ETA"),

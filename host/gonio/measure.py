@@ -117,8 +117,8 @@ class MeasureOptions:
     sample_name: str
     theta_in_deg: list[float]
     phi_in_deg: float = 0.0
-    rate_hz: int = 2000
-    notes: str = ""
+    rate_hz: int = 2000          # the dark, reference-beam and lag plans' rate (a strategy has its own):
+    notes: str = ""              # the beam is 0.5 deg wide, and Sigma needs it finely sampled
     closing_reference: bool = True
     lag_calibration: bool = True
     peak_block: bool = True      # re-measure a delta-like peak in one lamp state (scan/peak_block.py)
@@ -364,9 +364,14 @@ def planned(strategy: Strategy, options: MeasureOptions) -> Plan:
 def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, progress=None, say=print,
             operator: Operator | None = None) -> str:
     """Runs a whole measurement on a connected device; returns the raw file's path."""
-    if options.rate_hz > max_sample_rate_hz(dev):
-        raise DeviceError(f"sample rate {options.rate_hz} Hz is more than the bus carries "
-                          f"({max_sample_rate_hz(dev)} Hz)")
+    bus_max = max_sample_rate_hz(dev)
+    asked = getattr(strategy, "rate_hz", None)
+    if asked is not None and asked > bus_max:
+        raise DeviceError(f"the {strategy.name} strategy samples at {asked} Hz, more than the bus carries "
+                          f"({bus_max} Hz); choose --rate {bus_max} or less")
+    if options.rate_hz > bus_max:   # a slow bus: the calibration plans at what it carries
+        say(f"calibration plans at {bus_max} samples/s (the bus carries no more; asked {options.rate_hz})")
+        options = dataclasses.replace(options, rate_hz=bus_max)
     for t in options.theta_in_deg:
         axes_for_incidence(t, options.phi_in_deg)  # bad incidences fail before anything moves
     operator = operator or Operator(dev, say)

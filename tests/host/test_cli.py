@@ -214,3 +214,23 @@ def test_a_plan_that_is_not_json_or_comes_with_its_own_options_is_refused(tmp_pa
     assert r.returncode == 2 and "--theta-in cannot go with it" in r.stderr, r.stderr
     r = gonio("measure", "--sample", "lambert", "-o", str(tmp_path / "x.h5"))
     assert r.returncode == 2 and "give --theta-in" in r.stderr, r.stderr
+
+
+def test_rate_is_the_strategys_and_the_calibration_keeps_its_own(tmp_path):
+    # at 100 samples/s the 0.5-deg reference beam would get a handful of samples per line:
+    # Sigma 9 % uncertain and tau_dh 12 % low at 50 samples/s, before the calibration plans
+    # kept their own rate
+    raw = tmp_path / "slow.h5"
+    r = subprocess.run([sys.executable, "-m", "gonio.cli", "measure", "--sample", "lambert", "--theta-in", "0",
+                        "--strategy", "uniform", "--spacing", "30", "--rate", "100", "-o", str(raw)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    import h5py
+    with h5py.File(raw) as f:
+        rates = {group: {json.loads(f[group][n].attrs["sweep"])["rate_hz"] for n in f[group] if n.startswith("sweep_")}
+                 for group in ("dark", "reference", "incidence_00")}
+    assert rates == {"dark": {2000}, "reference": {2000}, "incidence_00": {100}}, rates
+    red = gonio("reduce", str(raw), "-o", str(tmp_path / "slow_reduced.h5"), "--json")
+    assert red.returncode == 0, red.stderr[-3000:]
+    inc = json.loads(red.stdout)["incidences"][0]
+    assert inc["budget"]["sigma_reference"] < 2e-3 and abs(inc["tau_dh"] - _truth()) <= 3 * inc["sigma"], inc
