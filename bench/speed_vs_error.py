@@ -267,7 +267,7 @@ def _t3_cause(refine, best) -> str:
                  f"detector cannot look anyway) the crossing would be a plain step ({no_seam:.0f} s in all).  Not "
                  f"done here: it changes the axis limits in the EDS, the simulator's limit switches and the host's "
                  f"detector-space convention (scan/detector_space.py), and every raw file of the coverage study "
-                 f"would have to be measured again.")
+                 f"would have to be measured again")
     return text
 
 
