@@ -1,11 +1,13 @@
 """`make demo`: the main job on the simulated rig, end to end.
 
-Measures aerogel at theta_in 0, 30 and 60 deg and honeycomb at 0 and 30 deg (the two
-runs in parallel, one per core).  Honeycomb at 60 deg is left out: its ring of directions
-at theta_out 60 is long and thin, and refine resolves it to its 3e-3 target in about
-7,300 s of rig time (strategy lab, 2026-12-18), more than the whole demo may take; the
-ring at 30 deg takes about 2,100 s.  Then it reduces them, integrates tau_dh +- sigma,
-fits the aerogel with the
+Measures aerogel at theta_in 0, 30 and 60 deg and honeycomb at 0 and 5 deg (the two runs
+in parallel, one per core), so that the whole job stays near five minutes here.  The
+honeycomb's second incidence is what gives its tau_dh the lamp-pointing term (the slope of
+tau_dh in theta_in from neighbouring incidences, reduce/pointing.py): at 0 deg alone its
+sigma was 1.3e-6 against an error of 1.1e-4.  Honeycomb at 30 and 60 deg is left out: its
+ring of directions there is long and thin, and refine spent 5,895 s of rig time (667 s of
+wall time; the demo 845 s in all) resolving it at 0 and 30 deg on the simulated rig
+(2026-12-18), and needs about 7,300 s in the strategy lab at 60 deg.  Then it reduces them, integrates tau_dh +- sigma (gonio integrate), fits the aerogel with the
 two-stage cosgauss model, writes every export, draws the plots, and writes
 demo-output/summary.md with each tau_dh beside the simulator's truth.  The truth comes
 from `gonio-sim truth --json`: the host never imports the simulator.
@@ -28,7 +30,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 SAMPLES = {  # sample -> (strategy, extra arguments, incidences): aerogel is smooth, honeycomb a sharp ring
     "aerogel": ("uniform", ["--spacing", "8"], "0,30,60"),
-    "honeycomb": ("refine", [], "0,30"),
+    "honeycomb": ("refine", [], "0,5"),
 }
 
 
@@ -115,7 +117,7 @@ def main(argv=None) -> int:
         shutil.rmtree(out)
     out.mkdir(parents=True)
     t0 = time.monotonic()
-    plan = {s: ("30" if args.quick else th) for s, (_, _, th) in SAMPLES.items()}
+    plan = {s: (th.split(",")[0] if args.quick else th) for s, (_, _, th) in SAMPLES.items()}
     print("== SIMULATED RIG (gonio_sim): measuring " + ", ".join(f"{s} at theta_in {plan[s]} deg" for s in SAMPLES)
           + ", in parallel")
     with ThreadPoolExecutor(max_workers=len(SAMPLES)) as pool:
