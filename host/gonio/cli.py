@@ -290,8 +290,18 @@ def cmd_reduce(args) -> int:
                      "tau_dh": t.value, "sigma": t.sigma, "budget": dataclasses.asdict(t)})
     text = "\n".join(f"theta_in {r['theta_in_deg']:5.1f}: {r['points']:7d} points, tau_dh = {r['tau_dh']:.5f} "
                      f"+- {r['sigma']:.5f}" for r in rows)
-    text += "".join(f"\nwarning: {w}" for w in cal.warnings)
-    _emit(args, {"reduced_file": args.output, "incidences": rows, "warnings": cal.warnings,
+    warnings = list(cal.warnings)
+    lonely = [inc.theta_in_deg for inc in run.incidences if inc.tau is not None and inc.tau.sigma_pointing is None]
+    if lonely and cal.lamp_stability.pointing_rms_deg > 0:
+        # the pointing term is the slope of tau_dh in theta_in times the beam's wander: without
+        # a neighbouring incidence the slope is unknown, and sigma leaves the term out
+        warnings.append(f"theta_in {', '.join(f'{t:g}' for t in lonely)} deg: no neighbouring incidence (same "
+                        f"phi_in), so sigma has no lamp-pointing term (|d tau_dh / d theta_in| x "
+                        f"{cal.lamp_stability.pointing_rms_deg:.4f} deg rms); where tau_dh changes fast with "
+                        f"theta_in (delta-like, banded samples: honeycomb 0.0084 per deg at the normal) measure "
+                        f"a neighbouring incidence too")
+    text += "".join(f"\nwarning: {w}" for w in warnings)
+    _emit(args, {"reduced_file": args.output, "incidences": rows, "warnings": warnings,
                  "calibration": cal.summary()}, f"{text}\nreduced data in {args.output}")
     return 0
 

@@ -62,7 +62,7 @@ def test_the_jump_rate_and_change_come_from_the_runs_whose_rasters_disagree(tmp_
                              capture_output=True, text=True, timeout=600)
     assert reduced.returncode == 0, reduced.stdout + reduced.stderr
     assert json.loads(reduced.stdout)["calibration"]["lamp_stability"]["runs"] == 10
-    assert json.loads(reduced.stdout)["warnings"] == []
+    assert not any("lamp constants" in w for w in json.loads(reduced.stdout)["warnings"])
 
     # a run from a real rig reduced without its lamp's constants is told that the lamp term
     # is the simulated rig's; with them, not
@@ -75,5 +75,7 @@ def test_the_jump_rate_and_change_come_from_the_runs_whose_rasters_disagree(tmp_
                             str(tmp_path / "hardware-reduced.h5"), *extra, "--json"],
                            capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stdout + r.stderr
-        w = json.loads(r.stdout)["warnings"]
+        w = [x for x in json.loads(r.stdout)["warnings"] if "lamp constants" in x]
         assert (len(w) == 1 and "simulated rig's lamp constants" in w[0] and "gonio lamp-stability" in w[0]) == warned, w
+        # one incidence: nothing to take the slope of tau_dh in theta_in from, and it says so
+        assert any("no neighbouring incidence" in x for x in json.loads(r.stdout)["warnings"])
