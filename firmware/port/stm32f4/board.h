@@ -79,7 +79,7 @@ typedef struct {
 #define BOARD_LED_PORT GPIOC
 #define BOARD_LED_PIN 12u
 
-/* --- transimpedance amplifier gain select (to an 8:1 analog multiplexer) */
+/* --- transimpedance amplifier gain select (to the 74HC238 decoder driving the reed relays, docs/hardware.md) */
 #define BOARD_GAIN_PORT GPIOC
 #define BOARD_GAIN_SHIFT 8u                  /* PC8..PC10 = G0..G2 */
 

@@ -74,7 +74,16 @@ bool bxcan_init(uint32_t apb1_hz)
         s.state = BXCAN_ABSENT;
         return false;
     }
-    CAN1->BTR = bit_timing(apb1_hz);
+    uint32_t btr = bit_timing(apb1_hz);
+    if (btr == 0) {
+        /* no prescaler makes 1 Mbit/s from this APB1 clock (the HSI-only fallback runs it at
+         * 4 MHz): stay off the bus rather than talk at a wrong bit rate; the serial link
+         * (SLCAN) still carries the frames */
+        CAN1->MCR = CAN_MCR_SLEEP;
+        s.state = BXCAN_ABSENT;
+        return false;
+    }
+    CAN1->BTR = btr;
     /* mailboxes leave in the order they were requested (see the top of this file): the
      * core queues frames in the order the bus must carry them */
     CAN1->MCR |= CAN_MCR_TXFP;
