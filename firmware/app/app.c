@@ -17,6 +17,14 @@
 #include "sweep.h"
 
 #define RX_QUEUE_LEN 32u
+#define ADC_EMCY_INTERVAL_US 1000000u /* at most one EMCY per ADC error kind per second */
+#define ADC_COUNTED_KINDS 2u          /* APP_ADC_CRC_ERRORS, APP_ADC_MISSED */
+
+/* An ADC error the port counts: reported as it arrives, sent as rate-limited EMCYs. */
+typedef struct {
+    volatile uint32_t unsent; /* errors not yet in an EMCY */
+    uint32_t since_us;        /* time since this kind's last EMCY */
+} adc_errors_t;
 
 static struct {
     uint8_t node_id;
@@ -30,6 +38,8 @@ static struct {
     bool step_timer_on;
     bool initialised;
     unsigned tx_overflow_base;
+    volatile bool adc_absent;
+    adc_errors_t adc_errors[ADC_COUNTED_KINDS];
 } s;
 
 static void on_nmt_change(nmt_state_t from, nmt_state_t to)
@@ -116,6 +126,8 @@ void app_init(uint8_t node_id)
 {
     memset(&s, 0, sizeof s);
     s.node_id = node_id;
+    for (unsigned k = 0; k < ADC_COUNTED_KINDS; k++)
+        s.adc_errors[k].since_us = ADC_EMCY_INTERVAL_US; /* the first error goes out at once */
     can_tx_init();
     init_app();
     init_comm();
@@ -186,6 +198,30 @@ static void can_conditions(void)
     }
 }
 
+/* ADC absent: a lasting error, raised again after a reset that cleared it.  CRC errors
+ * and missed conversions: one EMCY on the first, then at most one per second per kind,
+ * carrying the number since the previous one (u32), so a noisy line cannot flood the bus. */
+static void adc_faults(uint32_t dt_us)
+{
+    if (s.adc_absent && !emcy_active(EMCY_ADC_ABSENT))
+        emcy_raise(EMCY_ADC_ABSENT, 0);
+    static const uint16_t k_codes[ADC_COUNTED_KINDS] = {EMCY_ADC_CRC, EMCY_ADC_MISSED};
+    for (unsigned k = 0; k < ADC_COUNTED_KINDS; k++) {
+        adc_errors_t *e = &s.adc_errors[k];
+        if (e->since_us < UINT32_MAX - dt_us)
+            e->since_us += dt_us;
+        if (e->unsent == 0 || e->since_us < ADC_EMCY_INTERVAL_US)
+            continue;
+        uint32_t irq = hal_irq_save();
+        uint32_t n = e->unsent;
+        e->unsent = 0;
+        hal_irq_restore(irq);
+        uint8_t info[5] = {(uint8_t)n, (uint8_t)(n >> 8), (uint8_t)(n >> 16), (uint8_t)(n >> 24), 0};
+        emcy_event(k_codes[k], info);
+        e->since_us = 0;
+    }
+}
+
 void app_process(uint32_t dt_us)
 {
     if (!s.initialised)
@@ -210,6 +246,7 @@ void app_process(uint32_t dt_us)
     sweep_poll();
     acq_poll(dt_us);
     io_poll();
+    adc_faults(dt_us);
     g_od.fault_counters.can_transmit_queue_overflows = (uint16_t)(can_tx_overflows() - s.tx_overflow_base);
     emcy_process(dt_us);
     pdo_process(dt_us);
@@ -252,4 +289,19 @@ void app_on_can_error(uint8_t condition)
         s.rx_overruns++;
     else
         s.can_condition = condition;
+}
+
+void app_on_adc_fault(uint8_t kind, uint16_t count)
+{
+    if (kind == APP_ADC_ABSENT) {
+        s.adc_absent = true;
+        return;
+    }
+    if (kind != APP_ADC_CRC_ERRORS && kind != APP_ADC_MISSED)
+        return;
+    adc_errors_t *e = &s.adc_errors[kind == APP_ADC_CRC_ERRORS ? 0 : 1];
+    uint32_t irq = hal_irq_save();
+    uint32_t n = e->unsent + count;
+    e->unsent = n < e->unsent ? UINT32_MAX : n;
+    hal_irq_restore(irq);
 }

@@ -17,6 +17,11 @@
 #define APP_CAN_BUS_OFF 2u
 #define APP_CAN_RX_OVERRUN 3u
 
+/* ADC faults a port reports (app_on_adc_fault) */
+#define APP_ADC_ABSENT 0u     /* the converter did not answer; count unused */
+#define APP_ADC_CRC_ERRORS 1u /* count: frames dropped for a wrong CRC since the last call */
+#define APP_ADC_MISSED 2u     /* count: conversions lost (data-ready over an unread one) */
+
 void app_init(uint8_t node_id);
 void app_process(uint32_t dt_us);
 /* Step-timer interrupt at the step tick frequency (0x2000:03). */
@@ -26,5 +31,9 @@ void app_on_conversion(uint32_t t_us, int32_t det, int32_t ref);
 void app_on_can_rx(const can_frame_t *frame);
 void app_on_can_tx_done(void);
 void app_on_can_error(uint8_t condition);
+/* An ADC fault (APP_ADC_*), from the main loop or an interrupt.  ABSENT is a condition
+ * the port reports while it lasts (calling it again is harmless; after any reset the
+ * core raises it anew); the counts become rate-limited EMCYs in app_process(). */
+void app_on_adc_fault(uint8_t kind, uint16_t count);
 
 #endif

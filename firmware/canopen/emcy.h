@@ -14,6 +14,9 @@
 #define EMCY_CAN_PASSIVE 0x8120u   /* controller error passive */
 #define EMCY_BUS_OFF_RECOVERED 0x8140u
 #define EMCY_PDO_LENGTH 0x8210u    /* RPDO shorter than its mapping */
+#define EMCY_ADC_ABSENT 0x5010u    /* device hardware: the ADC did not answer at start-up */
+#define EMCY_ADC_CRC 0x5020u       /* device hardware: ADC frames dropped for a wrong CRC */
+#define EMCY_ADC_MISSED 0x5030u    /* device hardware: ADC conversions not read in time */
 #define EMCY_INTERLOCK 0x9000u     /* external error: safety interlock opened */
 #define EMCY_LIMIT_SWITCH 0xFF10u  /* + axis index 0..3 */
 #define EMCY_HOMING 0xFF20u        /* + axis index 0..3 */

@@ -177,6 +177,103 @@ static void test_manual_gain_change_waits_for_the_conversion_boundary(void)
     CHECK(k < n && settling[k], "the first sample at the new stage is not flagged settling");
 }
 
+/* EMCY frames with `code` in th.frames[from..]. */
+static int count_emcy(uint16_t code, unsigned from)
+{
+    int n = 0;
+    for (unsigned i = from; i < th.n_frames; i++)
+        n += th.frames[i].id == 0x080 + NODE && (th.frames[i].data[0] | th.frames[i].data[1] << 8) == code;
+    return n;
+}
+
+static uint32_t emcy_u32(const can_frame_t *f) { return f->data[3] | f->data[4] << 8 | f->data[5] << 16 | (uint32_t)f->data[6] << 24; }
+
+static void test_adc_absent_raises_emcy_5010_again_after_resets(void)
+{
+    th_power_on(NODE);
+    app_on_adc_fault(APP_ADC_ABSENT, 0);
+    th_wait_ms(2);
+    CHECK_EQ(count_emcy(0x5010, 0), 1);
+    const can_frame_t *f = last_frame(0x090);
+    CHECK(f && f->dlc == 8 && f->data[2] == 0x01, "EMCY 0x5010 must carry error register 0x01 (generic)");
+    uint32_t v = 0;
+    CHECK_EQ(th_sdo_read(NODE, 0x1001, 0, &v), 0);
+    CHECK_EQ(v, 0x01);
+    CHECK_EQ(th_sdo_read(NODE, 0x1003, 1, &v), 0);
+    CHECK_EQ(v & 0xFFFFu, 0x5010);
+    app_on_adc_fault(APP_ADC_ABSENT, 0); /* the port repeats it while it lasts: no new EMCY */
+    th_wait_ms(5);
+    CHECK_EQ(count_emcy(0x5010, 0), 1);
+    /* reset communication clears the active errors: the condition is raised again */
+    unsigned n0 = th.n_frames;
+    can_frame_t r = {.id = 0, .dlc = 2, .data = {0x82, NODE}};
+    th_rx(&r);
+    th_wait_ms(2);
+    CHECK_EQ(count_emcy(0x5010, n0), 1);
+    /* reset node forgets it until the port reports it again */
+    n0 = th.n_frames;
+    r.data[0] = 0x81;
+    th_rx(&r);
+    th_wait_ms(2);
+    CHECK_EQ(count_emcy(0x5010, n0), 0);
+    app_on_adc_fault(APP_ADC_ABSENT, 0);
+    th_wait_ms(2);
+    CHECK_EQ(count_emcy(0x5010, n0), 1);
+    /* the boot-up comes before the EMCY */
+    unsigned boot = th.n_frames, emcy = th.n_frames;
+    for (unsigned i = n0; i < th.n_frames; i++) {
+        if (th.frames[i].id == 0x700 + NODE && boot == th.n_frames)
+            boot = i;
+        if (th.frames[i].id == 0x080 + NODE && emcy == th.n_frames)
+            emcy = i;
+    }
+    CHECK(boot < emcy, "boot-up at %u, EMCY at %u", boot, emcy);
+}
+
+static void test_adc_crc_errors_are_rate_limited_emcy_5020(void)
+{
+    th_power_on(NODE);
+    th.n_frames = 0;
+    app_on_adc_fault(APP_ADC_CRC_ERRORS, 3);
+    th_wait_ms(1);
+    CHECK_EQ(count_emcy(0x5020, 0), 1); /* the first at once */
+    const can_frame_t *f = last_frame(0x090);
+    CHECK(f && emcy_u32(f) == 3, "first EMCY 0x5020 must count 3 errors");
+    CHECK(f && f->data[2] == 0x01, "EMCY 0x5020 must carry the generic bit");
+    uint32_t v = 1;
+    CHECK_EQ(th_sdo_read(NODE, 0x1001, 0, &v), 0);
+    CHECK_EQ(v, 0); /* an event: nothing stays active */
+    /* a noisy line: errors every millisecond for 3.5 s */
+    for (int ms = 0; ms < 3500; ms++) {
+        app_on_adc_fault(APP_ADC_CRC_ERRORS, 7);
+        th_wait_ms(1);
+    }
+    int n = count_emcy(0x5020, 0);
+    CHECK(n == 4, "%d EMCYs 0x5020 in 3.5 s of errors (first + one per second expected)", n);
+    f = last_frame(0x090);
+    CHECK(f && emcy_u32(f) == 7000, "a later EMCY counts the errors of its second: %u", f ? emcy_u32(f) : 0);
+    /* the rest is reported once the second is over, then quiet */
+    th_wait_ms(1000);
+    CHECK_EQ(count_emcy(0x5020, 0), 5);
+    uint32_t sent = 0;
+    for (unsigned i = 0; i < th.n_frames; i++)
+        if (th.frames[i].id == 0x090 && th.frames[i].data[0] == 0x20 && th.frames[i].data[1] == 0x50)
+            sent += emcy_u32(&th.frames[i]);
+    CHECK_EQ(sent, 3u + 3500u * 7u); /* every error counted exactly once */
+    th_wait_ms(3000);
+    CHECK_EQ(count_emcy(0x5020, 0), 5);
+    /* after a quiet second the next error goes out at once again */
+    app_on_adc_fault(APP_ADC_CRC_ERRORS, 1);
+    th_wait_ms(1);
+    CHECK_EQ(count_emcy(0x5020, 0), 6);
+    /* missed conversions: their own code and their own limit */
+    app_on_adc_fault(APP_ADC_MISSED, 2);
+    th_wait_ms(1);
+    CHECK_EQ(count_emcy(0x5030, 0), 1);
+    f = last_frame(0x090);
+    CHECK(f && emcy_u32(f) == 2, "EMCY 0x5030 must count 2 missed conversions");
+}
+
 void run_service_tests(void);
 void run_service_tests(void)
 {
@@ -187,4 +284,6 @@ void run_service_tests(void)
     mt_run("nmt: reset communication restores 0x1000-0x1FFF only", test_reset_communication_restores_comm_defaults_only);
     mt_run("gain: thresholds keep their hysteresis; manual stage selects at once (ADC idle)", test_gain_thresholds_keep_hysteresis);
     mt_run("gain: a manual stage written while converting switches between conversions", test_manual_gain_change_waits_for_the_conversion_boundary);
+    mt_run("adc: an absent ADC raises EMCY 0x5010 after the boot-up, and again after resets", test_adc_absent_raises_emcy_5010_again_after_resets);
+    mt_run("adc: CRC errors are EMCY 0x5020 at once, then at most one per second", test_adc_crc_errors_are_rate_limited_emcy_5020);
 }

@@ -13,7 +13,9 @@ and cannot reach):
   runs the node on the SLCAN UART), GPIO (every port reads 0 and ignores writes: no
   switch, interlock or lamp input can change, no output can be observed, so the
   interlock-open EMCY 0x9000 cannot be provoked here), timer input capture (and no
-  ADS131M04 on SPI1: no conversions, no sample stream), RCC/PLL (the clock set-up times
+  ADS131M04 on SPI1: no conversions, no sample stream, and the firmware reports the
+  missing converter as EMCY 0x5010 after its boot-up, so the error register reads
+  0x01 from then on), RCC/PLL (the clock set-up times
   out and the core runs at QEMU's fixed 168 MHz), the TXE interrupt of the USART, DMA,
   the watchdog.
 
@@ -370,7 +372,10 @@ def test_slcan_link_follows_lawicel(board):
     assert ln.ask(sdo_1000, b"\a") == [b"\a"], "a frame before the channel is open is refused"
     got = ln.ask(b"O", b"t710100\r")
     assert got[-1] == b"t710100\r", f"the boot-up held since power-on follows O: {got}"
-    assert ln.ask(b"O", b"\a")[-1] == b"\a", "O on an open channel is refused"
+    got = ln.ask(b"O", b"\a")
+    assert got[-1] == b"\a", "O on an open channel is refused"
+    assert b"t0908105001" + b"0" * 10 + b"\r" in got[:-1], (
+        f"the EMCY 0x5010 (no ADC on QEMU's SPI1) held since boot follows the boot-up: {got}")
     assert ln.ask(b"S4", b"\a")[-1] == b"\a", "no bit-rate change while open"
     assert ln.ask(b"tFFF0", b"\a")[-1] == b"\a", "identifier above 0x7FF"
     assert ln.ask(sdo_1000[:-2], b"\a")[-1] == b"\a", "data shorter than the DLC"
@@ -483,6 +488,24 @@ def test_axis1_homes_on_current_position_and_moves_exactly_to_target(session):
 
 
 # --- emergencies ---------------------------------------------------------------------
+
+def test_missing_adc_raises_emcy_5010_after_boot_up(session):
+    """QEMU's netduinoplus2 has no ADS131M04 on SPI1: the firmware must say so, once,
+    after its boot-up, and keep the error active (generic bit of 0x1001, 0x1003:01)."""
+    net, node, rec = session
+    emcy = rec.wait_for(0x080 + NODE, count=1, timeout=10)
+    adc = [(t, d) for t, d in emcy if d[:2] == b"\x10\x50"]
+    assert adc, f"no EMCY 0x5010 (ADC not answering) after boot: {emcy}"
+    assert adc[0][1] == bytes([0x10, 0x50, 0x01, 0, 0, 0, 0, 0]), (
+        f"EMCY 0x5010 with error register 0x01 (generic) and no manufacturer bytes: {adc[0][1].hex()}")
+    with rec.lock:
+        order = [(i, d) for _, i, d in rec.frames if i in (0x080 + NODE, 0x700 + NODE)]
+    assert order[0] == (0x700 + NODE, b"\x00"), f"the boot-up comes first, then the EMCY: {order[:3]}"
+    assert node.sdo[0x1001].raw == 0x01, "error register: generic, while the ADC is missing"
+    assert node.sdo[0x1003][1].raw & 0xFFFF == 0x5010, "0x1003:01 holds the newest error, 0x5010"
+    time.sleep(1.5)
+    assert len([d for _, d in rec.of(0x080 + NODE) if d[:2] == b"\x10\x50"]) == 1, (
+        "the lasting condition is sent once, not repeated")
 
 def test_rpdo_shorter_than_its_mapping_raises_emcy_8210(session):
     net, node, rec = session

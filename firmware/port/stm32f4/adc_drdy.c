@@ -26,6 +26,7 @@ static struct {
     adc_status_t st;
     uint32_t timer_hz;
     uint32_t decimation, count;
+    uint32_t crc_reported, missed_reported; /* counts already passed to the core */
 } s;
 
 /* Stops the capture interrupt (main loop; the frame reads below need the SPI alone). */
@@ -47,8 +48,33 @@ void adc_init(const clock_info_t *clk)
     irq_enable(IRQ_TIM2, IRQ_PRIO_REALTIME);
 }
 
-/* Counters of the conversion path, for a debugger or a future diagnostic object. */
+/* Counters of the conversion path (also for a debugger). */
 const adc_status_t *adc_status(void) { return &s.st; }
+
+/* The part of `total` (a counter the interrupt advances) not yet reported, at most 65535. */
+static uint16_t take_new(const uint32_t *total, uint32_t *reported)
+{
+    uint32_t d = *(const volatile uint32_t *)total - *reported;
+    if (d > 0xFFFFu)
+        d = 0xFFFFu;
+    *reported += d;
+    return (uint16_t)d;
+}
+
+/* Main loop, after app_init(): tells the core an absent ADC (while it lasts, so the core
+ * raises it again after a reset) and the CRC errors and missed conversions since the
+ * last call; the core turns them into EMCYs once the node is pre-operational. */
+void adc_poll(void)
+{
+    if (!s.st.present)
+        app_on_adc_fault(APP_ADC_ABSENT, 0);
+    uint16_t n = take_new(&s.st.crc_errors, &s.crc_reported);
+    if (n)
+        app_on_adc_fault(APP_ADC_CRC_ERRORS, n);
+    n = take_new(&s.st.missed, &s.missed_reported);
+    if (n)
+        app_on_adc_fault(APP_ADC_MISSED, n);
+}
 
 /* Plans the rate, sets CLKIN and OSR, and enables the data-ready interrupt. */
 void hal_adc_start(uint32_t period_us)

@@ -18,5 +18,7 @@ typedef struct {
 
 void adc_init(const clock_info_t *clk);
 const adc_status_t *adc_status(void);
+/* Main loop: reports ADC absence and new CRC errors / missed conversions to the core. */
+void adc_poll(void);
 
 #endif

@@ -3,7 +3,8 @@
  * Clocks first, then the safe states of every output, the device clock (which
  * needs SysTick before the step tick takes it), the inputs, the ADC, the links,
  * and the firmware core.  The main loop never sleeps: it moves SLCAN lines,
- * follows the CAN controller's state and gives the core the time that passed. */
+ * follows the CAN controller's state, reports ADC faults and gives the core the time
+ * that passed. */
 #include "adc_drdy.h"
 #include "app.h"
 #include "board.h"
@@ -64,6 +65,7 @@ int main(void)
         watchdog_kick();
         slcan_poll();
         bxcan_poll();
+        adc_poll();
         uint32_t now = hal_time_us();
         app_process(now - last);
         last = now;
