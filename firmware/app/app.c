@@ -23,6 +23,7 @@
 /* An ADC error the port counts: reported as it arrives, sent as rate-limited EMCYs. */
 typedef struct {
     volatile uint32_t unsent; /* errors not yet in an EMCY */
+    volatile uint32_t total;  /* errors since the last reset (0x2125) */
     uint32_t since_us;        /* time since this kind's last EMCY */
 } adc_errors_t;
 
@@ -205,6 +206,9 @@ static void adc_faults(uint32_t dt_us)
 {
     if (s.adc_absent && !emcy_active(EMCY_ADC_ABSENT))
         emcy_raise(EMCY_ADC_ABSENT, 0);
+    g_od.adc_status.present = !s.adc_absent;
+    g_od.adc_status.crc_errors = s.adc_errors[0].total;
+    g_od.adc_status.missed_conversions = s.adc_errors[1].total;
     static const uint16_t k_codes[ADC_COUNTED_KINDS] = {EMCY_ADC_CRC, EMCY_ADC_MISSED};
     for (unsigned k = 0; k < ADC_COUNTED_KINDS; k++) {
         adc_errors_t *e = &s.adc_errors[k];
@@ -303,5 +307,7 @@ void app_on_adc_fault(uint8_t kind, uint16_t count)
     uint32_t irq = hal_irq_save();
     uint32_t n = e->unsent + count;
     e->unsent = n < e->unsent ? UINT32_MAX : n;
+    n = e->total + count;
+    e->total = n < e->total ? UINT32_MAX : n;
     hal_irq_restore(irq);
 }

@@ -199,6 +199,8 @@ static void test_adc_absent_raises_emcy_5010_again_after_resets(void)
     uint32_t v = 0;
     CHECK_EQ(th_sdo_read(NODE, 0x1001, 0, &v), 0);
     CHECK_EQ(v, 0x01);
+    CHECK_EQ(th_sdo_read(NODE, 0x2125, 1, &v), 0);
+    CHECK_EQ(v, 0); /* 0x2125:01 present = 0 */
     CHECK_EQ(th_sdo_read(NODE, 0x1003, 1, &v), 0);
     CHECK_EQ(v & 0xFFFFu, 0x5010);
     app_on_adc_fault(APP_ADC_ABSENT, 0); /* the port repeats it while it lasts: no new EMCY */
@@ -260,6 +262,8 @@ static void test_adc_crc_errors_are_rate_limited_emcy_5020(void)
         if (th.frames[i].id == 0x090 && th.frames[i].data[0] == 0x20 && th.frames[i].data[1] == 0x50)
             sent += emcy_u32(&th.frames[i]);
     CHECK_EQ(sent, 3u + 3500u * 7u); /* every error counted exactly once */
+    CHECK_EQ(th_sdo_read(NODE, 0x2125, 2, &v), 0);
+    CHECK_EQ(v, 3u + 3500u * 7u); /* 0x2125:02 counts them too */
     th_wait_ms(3000);
     CHECK_EQ(count_emcy(0x5020, 0), 5);
     /* after a quiet second the next error goes out at once again */
@@ -272,6 +276,10 @@ static void test_adc_crc_errors_are_rate_limited_emcy_5020(void)
     CHECK_EQ(count_emcy(0x5030, 0), 1);
     f = last_frame(0x090);
     CHECK(f && emcy_u32(f) == 2, "EMCY 0x5030 must count 2 missed conversions");
+    CHECK_EQ(th_sdo_read(NODE, 0x2125, 3, &v), 0);
+    CHECK_EQ(v, 2);
+    CHECK_EQ(th_sdo_read(NODE, 0x2125, 1, &v), 0);
+    CHECK_EQ(v, 1); /* present: only ABSENT says otherwise */
 }
 
 void run_service_tests(void);

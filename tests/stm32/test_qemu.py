@@ -503,6 +503,8 @@ def test_missing_adc_raises_emcy_5010_after_boot_up(session):
     assert order[0] == (0x700 + NODE, b"\x00"), f"the boot-up comes first, then the EMCY: {order[:3]}"
     assert node.sdo[0x1001].raw == 0x01, "error register: generic, while the ADC is missing"
     assert node.sdo[0x1003][1].raw & 0xFFFF == 0x5010, "0x1003:01 holds the newest error, 0x5010"
+    assert node.sdo[0x2125][1].raw == 0, "0x2125:01 ADC present reads 0"
+    assert node.sdo[0x2125][2].raw == 0 and node.sdo[0x2125][3].raw == 0, "no frame read: no CRC error, none missed"
     time.sleep(1.5)
     assert len([d for _, d in rec.of(0x080 + NODE) if d[:2] == b"\x10\x50"]) == 1, (
         "the lasting condition is sent once, not repeated")

@@ -105,6 +105,8 @@ uint8_t hal_axis_switches(uint8_t axis)
                      (active(axis, SIL_SW_POS) ? HAL_SW_POS_LIMIT : 0));
 }
 
+/* The simulated ADC is ideal: always present, every frame good, no conversion missed, so
+ * this port never calls app_on_adc_fault() and 0x2125 reads present, 0, 0. */
 void hal_adc_start(uint32_t period_us)
 {
     b.adc_on = 1;
