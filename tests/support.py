@@ -6,6 +6,7 @@ import threading
 import time
 
 import can
+import pytest
 import canopen
 
 from gonio.protocol_files import EDS_PATH
@@ -186,3 +187,16 @@ def start_stream(net, node, axis: int = 4):
     enable(node, axis)
     home(node, axis)
     return layout, watcher
+
+
+@pytest.fixture
+def sim_device():
+    """A gonio Device connected to the in-process simulated rig (closed afterwards)."""
+    from gonio.driver.bus_uri import parse_bus_uri
+    from gonio.driver.device import Device
+    dev = Device(parse_bus_uri("sim"))
+    dev.connect()
+    try:
+        yield dev
+    finally:
+        dev.close()

@@ -7,18 +7,13 @@ import pytest
 from gonio.driver.acquisition import max_sample_rate_hz, run_sweep, set_sample_rate
 from gonio.driver.axes import all_axes
 from gonio.driver.bus_uri import parse_bus_uri
+
+from ..support import sim_device
 from gonio.driver.device import Device, DeviceError
 from gonio.protocol_files import EDS_PATH
 
 
-@pytest.fixture
-def device():
-    dev = Device(parse_bus_uri("sim"))
-    dev.connect()
-    try:
-        yield dev
-    finally:
-        dev.close()
+device = sim_device   # the simulated rig, connected (tests/support.py)
 
 
 def test_connect_checks_identity_and_starts_the_node(device):

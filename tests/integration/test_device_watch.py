@@ -8,17 +8,12 @@ import pytest
 from gonio.driver.acquisition import run_sweep
 from gonio.driver.axes import all_axes
 from gonio.driver.bus_uri import parse_bus_uri
+
+from ..support import sim_device
 from gonio.driver.device import HEARTBEAT_MARGIN, Device, DeviceError
 
 
-@pytest.fixture
-def device():
-    dev = Device(parse_bus_uri("sim"))
-    dev.connect()
-    try:
-        yield dev
-    finally:
-        dev.close()
+device = sim_device   # the simulated rig, connected (tests/support.py)
 
 
 def _homed_elevation(dev):

@@ -131,25 +131,16 @@ def _sdo_round_trip_us(net, node, frames) -> int:
     return round(frames.by_id(0x580 + NODE)[-1].timestamp * 1e6) - t0
 
 
-def test_delay_host_makes_the_sdo_round_trip_longer_by_the_delay(rig):
+@pytest.mark.parametrize("fault, delay_us", [("delay_host", 20000), ("delay_to_host", 15000)])
+def test_a_delay_makes_the_sdo_round_trip_longer_by_the_delay(rig, fault, delay_us):
     net, node, frames = rig
     base = [_sdo_round_trip_us(net, node, frames) for _ in range(3)]
     assert max(base) < 1000, base
-    net.bus.rig.schedule_fault("delay_host", us=20000)
+    net.bus.rig.schedule_fault(fault, us=delay_us)
     delayed = _sdo_round_trip_us(net, node, frames)
     # the firmware's main loop runs on a 100-us grid: the answer may move by one period
-    assert abs(delayed - 20000 - min(base)) <= 100 + (max(base) - min(base)), (delayed, base)
-    net.bus.rig.schedule_fault("delay_host", us=0)
-    assert _sdo_round_trip_us(net, node, frames) <= max(base) + 100
-
-
-def test_delay_to_host_makes_the_sdo_round_trip_longer_by_the_delay(rig):
-    net, node, frames = rig
-    base = [_sdo_round_trip_us(net, node, frames) for _ in range(3)]
-    net.bus.rig.schedule_fault("delay_to_host", us=15000)
-    delayed = _sdo_round_trip_us(net, node, frames)
-    assert abs(delayed - 15000 - min(base)) <= 100 + (max(base) - min(base)), (delayed, base)
-    net.bus.rig.schedule_fault("delay_to_host", us=0)
+    assert abs(delayed - delay_us - min(base)) <= 100 + (max(base) - min(base)), (delayed, base)
+    net.bus.rig.schedule_fault(fault, us=0)
     assert _sdo_round_trip_us(net, node, frames) <= max(base) + 100
 
 
