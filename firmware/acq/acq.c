@@ -10,7 +10,6 @@
 #include "od.h"
 #include "pdo.h"
 #include "sample_fifo.h"
-#include "sweep.h"
 
 typedef enum { ACQ_IDLE = 0, ACQ_FREE = 1, ACQ_SWEEP = 2 } acq_state_t;
 
@@ -18,6 +17,7 @@ static struct {
     axis_t *axes;
     sample_fifo_t fifo;
     uint8_t state;
+    bool claimed;           /* held by a sweep (acq_claim) */
     uint8_t seq;
     uint8_t stage;          /* stage of the conversion under way */
     uint32_t switch_t;      /* device time of the last gain switch */
@@ -45,7 +45,7 @@ static uint32_t on_rate(uint16_t id, int64_t v)
     (void)id;
     /* no rate change while converting, nor anywhere in a sweep: during its run-up and
      * run-out the ADC is idle, but the sweep's samples are defined by the rate */
-    if (s.state != ACQ_IDLE || sweep_active())
+    if (s.state != ACQ_IDLE || s.claimed)
         return SDO_ABORT_STATE;
     g_od.acquisition.conversion_period = (1000000u + (uint32_t)v / 2) / (uint32_t)v;
     return 0;
@@ -56,7 +56,7 @@ static uint32_t on_control(uint16_t id, int64_t v)
     (void)id;
     /* a sweep owns the acquisition from run-up to run-out (free-running conversions
      * started in its run-out would keep its end waiting for an empty FIFO) */
-    if (s.state == ACQ_SWEEP || sweep_active())
+    if (s.state == ACQ_SWEEP || s.claimed)
         return SDO_ABORT_STATE;
     if (v == 1)
         return s.state == ACQ_FREE ? 0 : acq_start_free();
@@ -105,7 +105,7 @@ static uint32_t on_position_axis(uint16_t id, int64_t v)
     (void)v;
     /* the sweep sets it to its axis; samples still queued in the run-out are encoded
      * with the position axis of the moment they are sent */
-    return s.state == ACQ_SWEEP || sweep_active() ? SDO_ABORT_STATE : 0;
+    return s.state == ACQ_SWEEP || s.claimed ? SDO_ABORT_STATE : 0;
 }
 
 static const od_hook_t k_rate = {0, on_rate};
@@ -170,6 +170,9 @@ void acq_stop(void)
     hal_adc_stop();
     s.state = ACQ_IDLE;
 }
+
+void acq_claim(void) { s.claimed = true; }
+void acq_release(void) { s.claimed = false; }
 
 bool acq_running(void) { return s.state != ACQ_IDLE; }
 bool acq_window_entered(void) { return s.entered; }

@@ -26,6 +26,11 @@ bool acq_window_passed(void);
 uint32_t acq_window_samples(void);
 /* Samples not yet handed to CAN. */
 unsigned acq_pending(void);
+/* A sweep holds the acquisition from the start of its run-up to the end of its run-out:
+ * while it is held, the rate (0x2100:01), the control (0x2100:02) and the position
+ * axis (0x2100:07) refuse writes, although the ADC is idle in the run-up and run-out. */
+void acq_claim(void);
+void acq_release(void);
 
 /* Conversion interrupt (data-ready): t_us is the captured device time. */
 void acq_on_conversion(uint32_t t_us, int32_t det, int32_t ref);

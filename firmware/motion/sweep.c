@@ -11,16 +11,22 @@ static struct {
     int32_t pre, post;
 } s;
 
-static void set_state(uint8_t st)
-{
-    g_od.sweep.state = st;
-    g_od.sweep.samples = acq_window_samples();
-}
-
 bool sweep_active(void)
 {
     uint8_t st = g_od.sweep.state;
     return st >= SWEEP_RUN_UP && st <= SWEEP_RUN_OUT;
+}
+
+/* Every change of state passes here, so the acquisition is held exactly while the
+ * sweep is active. */
+static void set_state(uint8_t st)
+{
+    g_od.sweep.state = st;
+    g_od.sweep.samples = acq_window_samples();
+    if (sweep_active())
+        acq_claim();
+    else
+        acq_release();
 }
 
 /* Run-up distance to reach v with acceleration acc, plus 5 ms at speed and a few steps. */
