@@ -28,8 +28,9 @@ void hal_can_recover(void)
         bxcan_recover();
 }
 
-/* Passes a frame from the SLCAN host to the core under the CAN interrupts' mask. */
-void can_link_deliver(const can_frame_t *f)
+/* Passes a frame from the SLCAN host to the core under the CAN interrupts' mask, as a
+ * CAN receive interrupt would. */
+static void uart_host_frame(const can_frame_t *f)
 {
     uint32_t irq = hal_irq_save(); /* one producer at a time for the core's receive queue */
     app_on_can_rx(f);
@@ -37,7 +38,7 @@ void can_link_deliver(const can_frame_t *f)
 }
 
 /* The SLCAN channel opened: the UART becomes the node's bus. */
-void can_link_uart_opened(void)
+static void uart_opened(void)
 {
     if (s.can_present)
         bxcan_detach();
@@ -45,10 +46,16 @@ void can_link_uart_opened(void)
 }
 
 /* The SLCAN channel closed: back to the CAN bus, if there is one. */
-void can_link_uart_closed(void)
+static void uart_closed(void)
 {
     if (!s.can_present)
         return;
     s.uart = false;
     bxcan_attach();
 }
+
+const slcan_events_t can_link_slcan_events = {
+    .host_frame = uart_host_frame,
+    .opened = uart_opened,
+    .closed = uart_closed,
+};

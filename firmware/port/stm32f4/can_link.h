@@ -10,12 +10,10 @@
 
 #include <stdbool.h>
 
-#include "can_frame.h"
+#include "slcan.h"
 
 void can_link_init(bool can_present);
-/* A frame from the SLCAN host, delivered like a CAN receive interrupt. */
-void can_link_deliver(const can_frame_t *f);
-void can_link_uart_opened(void);
-void can_link_uart_closed(void);
+/* What the SLCAN channel tells the link (for slcan_init). */
+extern const slcan_events_t can_link_slcan_events;
 
 #endif

@@ -57,7 +57,7 @@ int main(void)
     shutter_init();
     adc_init(clk);
     slcan_uart_init(clk->apb2_hz, BOARD_SLCAN_BAUD);
-    slcan_init();
+    slcan_init(&can_link_slcan_events);
     can_link_init(bxcan_init(clk->apb1_hz));
     app_init(BOARD_NODE_ID);
     uint32_t last = hal_time_us();

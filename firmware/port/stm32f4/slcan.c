@@ -4,7 +4,6 @@
 #include <stdint.h>
 
 #include "app.h"
-#include "can_link.h"
 #include "hal.h"
 #include "slcan_uart.h"
 
@@ -17,6 +16,7 @@
 #define FLAG_OVERRUN 0x08u
 
 static struct {
+    const slcan_events_t *events;
     char line[SLCAN_LINE_MAX + 4u];
     unsigned len;
     bool discard;        /* rest of a line that overflowed or lost bytes */
@@ -60,8 +60,9 @@ static void ok(void) { reply("\r", 1); }
 static void refuse(void) { reply("\a", 1); }
 
 /* Channel closed, no time stamps, nothing buffered. */
-void slcan_init(void)
+void slcan_init(const slcan_events_t *events)
 {
+    s.events = events;
     s.len = 0;
     s.discard = false;
     s.open = s.listen_only = s.timestamps = false;
@@ -120,7 +121,7 @@ static void host_frame(const char *p, unsigned len)
         }
         f.data[i] = (uint8_t)b;
     }
-    can_link_deliver(&f);
+    s.events->host_frame(&f);
     reply("z\r", 2);
 }
 
@@ -146,7 +147,7 @@ static void open_channel(bool listen_only)
     }
     s.open = true;
     s.listen_only = listen_only;
-    can_link_uart_opened();
+    s.events->opened();
     slcan_uart_set_open(true);
     ok();
 }
@@ -157,7 +158,7 @@ static void close_channel(void)
     if (s.open) {
         s.open = false;
         slcan_uart_set_open(false);
-        can_link_uart_closed();
+        s.events->closed();
     }
     ok();
 }

@@ -15,7 +15,16 @@
 
 #include "can_frame.h"
 
-void slcan_init(void);
+/* What the channel reports to the link that chooses the node's bus; the protocol
+ * itself knows nothing of that choice. */
+typedef struct {
+    void (*host_frame)(const can_frame_t *f); /* a frame from the host, for the node */
+    void (*opened)(void);                     /* O or L: a host opened the channel */
+    void (*closed)(void);                     /* C: the host closed it */
+} slcan_events_t;
+
+/* Channel closed; `events` is kept and must outlive the link. */
+void slcan_init(const slcan_events_t *events);
 /* Main loop: parses received lines, reports lost bytes and completed frames. */
 void slcan_poll(void);
 /* Queues one of the node's frames for the host; false if the link is full. */
