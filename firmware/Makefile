@@ -1,5 +1,6 @@
-# Firmware builds: the object dictionary generated from protocol/gonio.eds, the
-# SIL shared library the simulator loads, the C unit tests and the fuzz target.
+# Firmware builds: the object dictionary and the emergency codes generated from
+# protocol/gonio.eds and protocol/emcy.toml, the SIL shared library the simulator
+# loads, the C unit tests and the fuzz target.
 # (The STM32F4 image has its own rules in port/stm32f4.)
 
 PYTHON ?= python3
@@ -9,6 +10,8 @@ BUILD := build
 GEN := $(BUILD)/gen
 EDS := ../protocol/gonio.eds
 STREAM := ../protocol/sample_stream.toml
+EMCY := ../protocol/emcy.toml
+GEN_HDR := $(GEN)/od_gen.h $(GEN)/emcy_gen.h
 
 CORE_SRC := $(wildcard canopen/*.c motion/*.c acq/*.c app/*.c)
 CORE_HDR := $(wildcard include/*.h canopen/*.h motion/*.h acq/*.h app/*.h)
@@ -25,17 +28,17 @@ FUZZ_SRC := $(CORE_SRC) $(GEN)/od_gen.c tests/test_hal.c fuzz/fuzz_dispatch.c
 all: sil tests
 
 gen: $(GEN)/od_gen.c
-$(GEN)/od_gen.c $(GEN)/od_gen.h: $(EDS) $(STREAM) ../protocol/gen_od.py
+$(GEN)/od_gen.c $(GEN_HDR): $(EDS) $(STREAM) $(EMCY) ../protocol/gen_od.py
 	@mkdir -p $(GEN)
 	$(PYTHON) ../protocol/gen_od.py c $(GEN)
 
 sil: $(BUILD)/sil/libgonio_sil.so
-$(BUILD)/sil/libgonio_sil.so: $(SIL_SRC) $(CORE_HDR) $(wildcard port/sil/*.h) $(GEN)/od_gen.h
+$(BUILD)/sil/libgonio_sil.so: $(SIL_SRC) $(CORE_HDR) $(wildcard port/sil/*.h) $(GEN_HDR)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -Iport/sil -fPIC -shared -fvisibility=hidden -o $@ $(SIL_SRC)
 
 tests: $(BUILD)/tests/test_firmware
-$(BUILD)/tests/test_firmware: $(TEST_SRC) $(CORE_HDR) $(wildcard tests/*.h) $(GEN)/od_gen.h
+$(BUILD)/tests/test_firmware: $(TEST_SRC) $(CORE_HDR) $(wildcard tests/*.h) $(GEN_HDR)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -Itests -fsanitize=address,undefined -fno-omit-frame-pointer -o $@ $(TEST_SRC) -lm
 
@@ -44,7 +47,7 @@ test: tests
 	cd .. && firmware/$(BUILD)/tests/test_firmware
 
 fuzz: $(BUILD)/fuzz/fuzz_dispatch
-$(BUILD)/fuzz/fuzz_dispatch: $(FUZZ_SRC) $(CORE_HDR) $(GEN)/od_gen.h
+$(BUILD)/fuzz/fuzz_dispatch: $(FUZZ_SRC) $(CORE_HDR) $(GEN_HDR)
 	@mkdir -p $(dir $@)
 	$(CLANG) -std=c11 -O1 -g $(INCLUDES) -Itests -fsanitize=fuzzer,address,undefined \
 	    -fno-sanitize-recover=undefined -o $@ $(FUZZ_SRC)

@@ -1,14 +1,18 @@
 #!/usr/bin/env python3
-"""Generate the firmware's object-dictionary tables (and the dictionary part of
-docs/protocol.md) from protocol/gonio.eds, the single source of truth.
+"""Generate the firmware's object-dictionary tables and emergency codes, the host's
+names for both, and the dictionary and emergency parts of docs/protocol.md, from
+protocol/gonio.eds and protocol/emcy.toml, the single sources of truth.
 
-    gen_od.py c OUTDIR        writes OUTDIR/od_gen.h and OUTDIR/od_gen.c
-    gen_od.py docs FILE.md    rewrites the generated block of FILE.md
-    gen_od.py check-docs FILE.md   exits 1 if that block is stale
+    gen_od.py c OUTDIR             writes OUTDIR/od_gen.h, OUTDIR/od_gen.c, OUTDIR/emcy_gen.h
+    gen_od.py py FILE.py           writes the host's names (host/gonio/od_names.py)
+    gen_od.py check-py FILE.py     exits 1 if that file is stale
+    gen_od.py docs FILE.md         rewrites the generated blocks of FILE.md
+    gen_od.py check-docs FILE.md   exits 1 if those blocks are stale
 
 Only the standard library is used, so the firmware builds without the project's
 virtual environment.  The C side never repeats an index, type, limit or default:
-code refers to entries through the ODE_* identifiers and g_od fields emitted here.
+code refers to entries through the ODE_* identifiers and g_od fields emitted here;
+the host refers to them through the names of od_names.py, derived the same way.
 """
 from __future__ import annotations
 
@@ -24,6 +28,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 EDS_PATH = HERE / "gonio.eds"
 STREAM_PATH = HERE / "sample_stream.toml"
+EMCY_PATH = HERE / "emcy.toml"
 
 AXIS_FIRST, AXIS_LAST, AXIS_STRIDE, AXIS_COUNT = 0x6000, 0x7FFF, 0x800, 4
 
@@ -159,13 +164,73 @@ def int_value(text: str, node_id_rel_ok: bool, what: str) -> tuple[int, bool]:
     return int(t, 0), rel
 
 
-class Model:
-    """Everything the C generator and the docs need, derived from the EDS."""
+class EmcyTableError(EdsError):
+    """emcy.toml does not describe a set of emergency codes."""
 
-    def __init__(self, eds_path: Path = EDS_PATH, stream_path: Path = STREAM_PATH):
+
+EMCY_FIELDS = {"code": int, "c_name": str, "summary": str, "detail": str, "info": str, "fatal": bool}
+
+
+@dataclasses.dataclass(frozen=True)
+class Emcy:
+    """One row of emcy.toml: an emergency code, or a code per axis."""
+    code: int
+    c_name: str
+    summary: str
+    detail: str
+    info: str
+    fatal: bool
+    axes: int = 0         # 0: one code; n: code + axis index 0..n-1
+
+    def codes(self) -> list[tuple[int, str]]:
+        """(code, summary) of every code the row stands for."""
+        if not self.axes:
+            return [(self.code, self.summary)]
+        return [(self.code + k, self.summary.format(axis=k + 1)) for k in range(self.axes)]
+
+
+def parse_emcy(path: Path = EMCY_PATH) -> list[Emcy]:
+    try:
+        rows = tomllib.loads(path.read_text()).get("emcy", [])
+    except tomllib.TOMLDecodeError as e:
+        raise EmcyTableError(str(e)) from e
+    out, codes, names = [], {}, set()
+    for i, row in enumerate(rows):
+        what = f"[[emcy]] {i + 1} ({row.get('c_name', '?')})"
+        missing, extra = set(EMCY_FIELDS) - set(row), set(row) - set(EMCY_FIELDS) - {"axes"}
+        if missing or extra:
+            raise EmcyTableError(f"{what}: " + "; ".join(
+                ([f"missing {sorted(missing)}"] if missing else []) + ([f"unknown {sorted(extra)}"] if extra else [])))
+        for k, t in EMCY_FIELDS.items():
+            if type(row[k]) is not t:
+                raise EmcyTableError(f"{what}: {k} = {row[k]!r} is not a {t.__name__}")
+        axes = row.get("axes", 0)
+        if type(axes) is not int or not 0 <= axes <= 16:
+            raise EmcyTableError(f"{what}: axes = {axes!r} is not a number of axes")
+        if ("{axis}" in row["summary"]) != bool(axes):
+            raise EmcyTableError(f"{what}: the summary names {{axis}} if and only if the code is per axis")
+        if not re.fullmatch(r"EMCY_[A-Z0-9_]+", row["c_name"]) or row["c_name"] in names:
+            raise EmcyTableError(f"{what}: c_name must be a new EMCY_* identifier")
+        names.add(row["c_name"])
+        e = Emcy(row["code"], row["c_name"], row["summary"], row["detail"], row["info"], row["fatal"], axes)
+        for c, _ in e.codes():
+            if not 0 <= c <= 0xFFFF:
+                raise EmcyTableError(f"{what}: code 0x{c:X} is not a 16-bit error code")
+            if c in codes:
+                raise EmcyTableError(f"{what}: code 0x{c:04X} is also {codes[c]}")
+            codes[c] = e.c_name
+        out.append(e)
+    return sorted(out, key=lambda e: e.code)
+
+
+class Model:
+    """Everything the generators and the docs need, derived from the EDS and emcy.toml."""
+
+    def __init__(self, eds_path: Path = EDS_PATH, stream_path: Path = STREAM_PATH, emcy_path: Path = EMCY_PATH):
         self.eds_bytes = eds_path.read_bytes()
         self.cp, self.objs = parse_eds(eds_path)
         self.stream = tomllib.loads(stream_path.read_text())
+        self.emcy = parse_emcy(emcy_path)
         self.entries: list[Entry] = [e for o in self.objs for e in o.entries]
         self._check_axes()
         self._assign_fields()
@@ -471,6 +536,154 @@ def gen_c(m: Model, outdir: Path) -> None:
     c.append("};")
     c.append("")
     (outdir / "od_gen.c").write_text("\n".join(c))
+    (outdir / "emcy_gen.h").write_text(emcy_header(m))
+
+
+def emcy_header(m: Model) -> str:
+    h = ["/* Generated by protocol/gen_od.py from protocol/emcy.toml. Do not edit: change emcy.toml and rebuild. */",
+         "#ifndef EMCY_GEN_H", "#define EMCY_GEN_H", "", "/* Emergency codes the firmware sends */"]
+    for e in m.emcy:
+        what = (f"+ axis index 0..{e.axes - 1}: {e.summary.format(axis='n+1')}" if e.axes else e.summary)
+        h.append(f"#define {e.c_name} 0x{e.code:04X}u   /* {what} */")
+    h += ["", "#endif", ""]
+    return "\n".join(h)
+
+
+# ------------------------------------------------------------------------------------
+# The host's names
+# ------------------------------------------------------------------------------------
+
+PY_HEADER = '''"""Names of the controller's dictionary entries and emergency codes, for the host.
+
+Generated by protocol/gen_od.py from gonio.eds and emcy.toml; do not edit: change those
+and run `make docs` (`make check-docs` fails while this file is stale).
+
+An entry is read and written as `device.read(*GAIN_MODE)`, `device.write(*GAIN_MODE, 1)`.
+The names come from the EDS ParameterNames as the C identifiers (ODE_*) do.  An object
+that exists once per member of a numbered family -- per axis (CiA 402, axis n at
+0x6000 + 0x800*(n-1)), per PDO, per axis scale -- has one NumberedEntry for all members,
+without the member's number: AXIS_STATUSWORD.of(n) is axis n's statusword.
+An ARRAY's elements are a tuple (sub-index k at position k-1) beside its NAME_COUNT.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+
+class Entry(NamedTuple):
+    """One entry of the dictionary."""
+    index: int
+    sub: int
+
+
+class NumberedEntry(NamedTuple):
+    """The entry `sub` that every member of a numbered family has; member n (1..count)
+    holds it in object first + stride*(n-1)."""
+    first: int
+    sub: int
+    stride: int
+    count: int
+
+    def of(self, n: int) -> Entry:
+        if not 1 <= n <= self.count:
+            raise ValueError(f"member {n} of 0x{self.first:04X}..: expected 1..{self.count}")
+        return Entry(self.first + self.stride * (n - 1), self.sub)
+
+
+class EmergencyCode(NamedTuple):
+    """An emergency code the controller sends; fatal: a run cannot go on from it."""
+    name: str
+    code: int
+    summary: str
+    fatal: bool
+'''
+
+
+def host_names(m: Model) -> str:
+    """The text of the host's od_names.py."""
+    lines = [PY_HEADER]
+    names: dict[str, str] = {}
+
+    def claim(name: str, comment: str) -> None:
+        if name in names:
+            raise EdsError(f"{comment} and {names[name]} both map to the host name {name}; rename one")
+        names[name] = comment
+
+    def add(name: str, value: str, comment: str) -> None:
+        claim(name, comment)
+        lines.append(f"{name} = {value}   # {comment}")
+
+    def family_members(o: Obj) -> tuple[str, int, int] | None:
+        """(name prefix, stride, count) for the first member of a numbered family, else None."""
+        a = axis_of(o.index)
+        if a is not None:
+            return (f"AXIS_{slug(local_name(o)).upper()}", AXIS_STRIDE, AXIS_COUNT) if a == 0 else None
+        if o.index not in m.family_of:
+            return None
+        fam, i, count = m.family_of[o.index]
+        if i:
+            return None
+        idx = sorted(x for x, f in m.family_of.items() if f[0] == fam)
+        strides = {b - a for a, b in zip(idx, idx[1:])}
+        if len(strides) != 1:
+            raise EdsError(f"the family {fam} (0x{idx[0]:04X}..) is not evenly spaced; the host cannot number it")
+        return fam.upper(), strides.pop(), count
+
+    lines.append("\n# -- dictionary entries " + "-" * 66)
+    for o in m.objs:
+        numbered = family_members(o)
+        if numbered is None and (axis_of(o.index) is not None or o.index in m.family_of):
+            continue          # a later member of a family
+        prefix = numbered[0] if numbered else slug(o.name).upper()
+
+        def ref(sub: int) -> str:
+            if numbered:
+                return f"NumberedEntry(0x{o.index:04X}, {sub}, 0x{numbered[1]:X}, {numbered[2]})"
+            return f"Entry(0x{o.index:04X}, {sub})"
+        if numbered:
+            where = f"0x{o.index:04X}+" + ("(n-1)" if numbered[1] == 1 else f"0x{numbered[1]:X}*(n-1)")
+            title = re.sub(r"\b\d+\b", "n", o.name, count=1)
+        else:
+            where, title = f"0x{o.index:04X}", o.name
+        if o.otype in (0x7, 0x2):
+            add(prefix, ref(0), f"{where}:00 {title}")
+        elif o.otype == 0x8:
+            add(f"{prefix}_COUNT", ref(0), f"{where}:00 {title}: {o.entries[0].name}")
+            claim(prefix, f"{where}:01..{o.entries[-1].sub:02X} {title}")
+            lines.append(f"{prefix} = (   # {names[prefix]}")
+            refs = [ref(e.sub) + "," for e in o.entries[1:]]
+            per_line = 4 if numbered else 6
+            for k in range(0, len(refs), per_line):
+                lines.append("    " + " ".join(refs[k:k + per_line]))
+            lines.append(")")
+        else:
+            for e in o.entries:
+                fname = "HIGHEST_SUB" if e.sub == 0 else slug(e.name).upper()
+                add(f"{prefix}_{fname}", ref(e.sub), f"{where}:{e.sub:02X} {title}: {e.name}")
+
+    lines.append("\n# -- emergency codes (the first axis's for codes per axis) " + "-" * 32)
+    for e in m.emcy:
+        what = f"+ axis index 0..{e.axes - 1}: {e.summary.format(axis='n+1')}" if e.axes else e.summary
+        add(e.c_name, f"0x{e.code:04X}", what)
+    lines.append("")
+    lines.append("EMERGENCY_CODES = {")
+    for e in m.emcy:
+        for code, summary in e.codes():
+            lines.append(f"    0x{code:04X}: EmergencyCode({e.c_name!r}, 0x{code:04X}, {summary!r}, {e.fatal}),")
+    lines.append("}")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def write_host_names(m: Model, path: Path, check: bool) -> int:
+    new = host_names(m)
+    if check:
+        if not path.exists() or path.read_text() != new:
+            print(f"{path}: the host's names are stale; run `make docs`", file=sys.stderr)
+            return 1
+        return 0
+    path.write_text(new)
+    return 0
 
 
 # ------------------------------------------------------------------------------------
@@ -505,17 +718,34 @@ def docs_block(m: Model) -> str:
     return "\n".join(rows)
 
 
+EMCY_BEGIN = "<!-- BEGIN EMERGENCIES: generated by protocol/gen_od.py from protocol/emcy.toml; do not edit -->"
+EMCY_END = "<!-- END EMERGENCIES -->"
+
+
+def emcy_docs_block(m: Model) -> str:
+    rows = [EMCY_BEGIN, "", "| code | meaning | manufacturer bytes | stops a run |", "|---|---|---|---|"]
+    for e in m.emcy:
+        code = f"0x{e.code:04X} + n" if e.axes else f"0x{e.code:04X}"
+        meaning = e.summary.format(axis="n+1") + (f": {e.detail}" if e.detail else "")
+        rows.append(f"| {code} | {meaning} | {e.info} | {'yes' if e.fatal else 'no'} |")
+    rows += ["", EMCY_END]
+    return "\n".join(rows)
+
+
 def write_docs(m: Model, md: Path, check: bool) -> int:
     text = md.read_text()
-    if BEGIN not in text or END not in text:
-        print(f"{md}: no generated-dictionary markers", file=sys.stderr)
-        return 1
-    pre, rest = text.split(BEGIN, 1)
-    _, post = rest.split(END, 1)
-    new = pre + docs_block(m) + post
+    new = text
+    for begin, end, block, what in ((BEGIN, END, docs_block(m), "dictionary"),
+                                    (EMCY_BEGIN, EMCY_END, emcy_docs_block(m), "emergency")):
+        if begin not in new or end not in new:
+            print(f"{md}: no generated-{what} markers", file=sys.stderr)
+            return 1
+        pre, rest = new.split(begin, 1)
+        _, post = rest.split(end, 1)
+        new = pre + block + post
     if check:
         if new != text:
-            print(f"{md}: the dictionary table is stale; run `make docs`", file=sys.stderr)
+            print(f"{md}: the generated tables are stale; run `make docs`", file=sys.stderr)
             return 1
         return 0
     md.write_text(new)
@@ -523,17 +753,20 @@ def write_docs(m: Model, md: Path, check: bool) -> int:
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) != 3 or argv[1] not in ("c", "docs", "check-docs"):
+    if len(argv) != 3 or argv[1] not in ("c", "py", "check-py", "docs", "check-docs"):
         print(__doc__, file=sys.stderr)
         return 2
     try:
         m = Model()
     except (EdsError, configparser.Error, KeyError, ValueError) as e:
-        print(f"gen_od.py: {EDS_PATH.name}: {e}", file=sys.stderr)
+        source = EMCY_PATH if isinstance(e, EmcyTableError) else EDS_PATH
+        print(f"gen_od.py: {source.name}: {e}", file=sys.stderr)
         return 1
     if argv[1] == "c":
         gen_c(m, Path(argv[2]))
         return 0
+    if argv[1] in ("py", "check-py"):
+        return write_host_names(m, Path(argv[2]), check=argv[1] == "check-py")
     return write_docs(m, Path(argv[2]), check=argv[1] == "check-docs")
 
 

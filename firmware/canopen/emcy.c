@@ -121,7 +121,7 @@ void emcy_clear(uint16_t code)
         s.active[i] = s.active[--s.n_active];
         g_od.error_register = register_value();
         if (s.n_active == 0)
-            queue(0x0000, 0);
+            queue(EMCY_ERROR_RESET, 0);
         return;
     }
 }

@@ -8,19 +8,9 @@
 
 #include <stdint.h>
 
-/* error codes used by the firmware */
-#define EMCY_HEARTBEAT 0x8130u     /* host heartbeat lost */
-#define EMCY_CAN_OVERRUN 0x8110u   /* received frames lost */
-#define EMCY_CAN_PASSIVE 0x8120u   /* controller error passive */
-#define EMCY_BUS_OFF_RECOVERED 0x8140u
-#define EMCY_PDO_LENGTH 0x8210u    /* RPDO shorter than its mapping */
-#define EMCY_ADC_ABSENT 0x5010u    /* device hardware: the ADC did not answer at start-up */
-#define EMCY_ADC_CRC 0x5020u       /* device hardware: ADC frames dropped for a wrong CRC */
-#define EMCY_ADC_MISSED 0x5030u    /* device hardware: ADC conversions not read in time */
-#define EMCY_INTERLOCK 0x9000u     /* external error: safety interlock opened */
-#define EMCY_LIMIT_SWITCH 0xFF10u  /* + axis index 0..3 */
-#define EMCY_HOMING 0xFF20u        /* + axis index 0..3 */
-#define EMCY_FIFO_OVERFLOW 0xFF30u /* samples lost between conversion and CAN */
+/* The error codes (EMCY_*), generated from protocol/emcy.toml, which the host's table
+ * and docs/protocol.md come from too. */
+#include "emcy_gen.h"
 
 void emcy_init(uint8_t node_id);
 /* Raises error `code` (no-op while it is already active); info: 5 manufacturer bytes. */

@@ -34,11 +34,11 @@ firmware: firmware-toolchain $(STM32_BUILD)/gonio-fw.bin $(STM32_BUILD)/gonio-fw
 firmware-toolchain:
 	@command -v $(ARM_CC) >/dev/null || { echo "$(ARM_CC) not found: install the Debian packages gcc-arm-none-eabi and libnewlib-arm-none-eabi (make deps)" >&2; exit 1; }
 
-$(STM32_BUILD)/obj/gen/%.o: $(GEN)/%.c $(GEN)/od_gen.h
+$(STM32_BUILD)/obj/gen/%.o: $(GEN)/%.c $(GEN_HDR)
 	@mkdir -p $(dir $@)
 	$(ARM_CC) $(STM32_CFLAGS) -c -o $@ $<
 
-$(STM32_BUILD)/obj/%.o: %.c $(GEN)/od_gen.h
+$(STM32_BUILD)/obj/%.o: %.c $(GEN_HDR)
 	@mkdir -p $(dir $@)
 	$(ARM_CC) $(STM32_CFLAGS) -c -o $@ $<
 
