@@ -56,13 +56,8 @@ def _console(args):
 
 
 def _spec(args, sim_options: dict | None = None):
-    from .driver.bus_uri import parse_bus_uri, resolve_bus
-    spec = resolve_bus(args.bus)
-    if spec.simulated and sim_options:
-        uri = spec.uri + ("&" if "?" in spec.uri else "?") + "&".join(f"{k}={v}" for k, v in sim_options.items()
-                                                                       if v is not None)
-        spec = parse_bus_uri(uri, spec.source)
-    return spec
+    from .driver.bus_uri import resolve_bus, with_simulator_options
+    return with_simulator_options(resolve_bus(args.bus), sim_options or {})
 
 
 def _banner(console, spec) -> None:
@@ -81,26 +76,18 @@ def _strategy(name: str, args):
 # -- commands -------------------------------------------------------------------------------
 
 def cmd_status(args) -> int:
-    from .driver.acquisition import max_sample_rate_hz
-    from .driver.axes import all_axes
     from .driver.device import Device
+    from .driver.status import controller_status
     console = _console(args)
     spec = _spec(args)
     _banner(console, spec)
     with Device(spec) as dev:
-        axes = all_axes(dev)
-        st = {n: {"name": a.name, "statusword": a.statusword(), "position_deg": a.position_deg(),
-                  "homed": a.homed(), "mode": dev.read(a.obj(0x6061))} for n, a in axes.items()}
-        data = {"identity": dataclasses.asdict(dev.identity) | {"dictionary_digest": dev.identity.dictionary_digest.hex()},
-                "axes": st, "error_register": dev.read(0x1001),
-                "interlock_closed": bool(dev.read(0x2131, 1)), "lamp_ready": bool(dev.read(0x2131, 2)),
-                "shutter_open": bool(dev.read(0x2130, 2)), "sample_rate_hz": dev.read(0x2100, 1),
-                "max_sample_rate_hz": max_sample_rate_hz(dev), "simulated": spec.simulated}
+        data = controller_status(dev)
         lines = [f"device   {dev.identity.describe()}",
                  f"inputs   interlock {'closed' if data['interlock_closed'] else 'OPEN'}, lamp "
                  f"{'ready' if data['lamp_ready'] else 'NOT ready'}, shutter {'open' if data['shutter_open'] else 'closed'}",
                  f"stream   {data['sample_rate_hz']} samples/s (the bus carries up to {data['max_sample_rate_hz']})"]
-        for n, a in st.items():
+        for n, a in data["axes"].items():
             lines.append(f"axis {n}   {a['name']:<19} statusword 0x{a['statusword']:04X}  {a['position_deg']:10.4f} deg"
                          f"  {'homed' if a['homed'] else 'NOT homed'}")
         _emit(args, data, "\n".join(lines))
@@ -127,44 +114,18 @@ def cmd_home(args) -> int:
     return 0
 
 
-def eds_kinematics():
-    """Kinematics of the four axes from the EDS defaults (for costing without a rig)."""
-    from fractions import Fraction
-
-    import canopen
-
-    from .driver.axes import Kinematics
-    from .protocol_files import EDS_PATH
-    od = canopen.import_od(str(EDS_PATH), 0x10)
-    out = {}
-    for n in (1, 2, 3, 4):
-        b = 0x800 * (n - 1)
-        scale = Fraction(od[0x2010 + n - 1][1].default, od[0x2010 + n - 1][2].default)
-        f = float(scale)
-        lo, hi = od[0x607D + b][1].default, od[0x607D + b][2].default
-        out[n] = Kinematics(scale, od[0x607F + b].default / f, od[0x6083 + b].default / f,
-                            od[0x6084 + b].default / f, (lo / f, hi / f) if lo < hi else None,
-                            min(od[0x6081 + b].default, od[0x607F + b].default) / f)
-    return out
-
-
 def cmd_plan(args) -> int:
-    from .geometry import axes_for_incidence
+    from .driver.kinematics import eds_kinematics
     from .scan.plan import estimate_cost
-    from .scan.strategy import Incidence
+    from .scan.strategy import first_plans, first_stage_plan
     strategy = _strategy(args.strategy, args)
     thetas = _floats(args.theta_in, "--theta-in")
     kin = eds_kinematics()
-    plans = []
-    for k, t in enumerate(thetas):
-        rot, sw = axes_for_incidence(t, args.phi_in)
-        gen = strategy.plans(Incidence(k, t, args.phi_in, rot, sw))
-        plans.append(next(gen))  # adaptive strategies refine from data: only their first stage is known
+    incidences = [(t, args.phi_in) for t in thetas]
+    plans = first_plans(strategy, incidences)
     total = sum(estimate_cost(p, kin).total_s for p in plans)
     if args.output:   # one plan with every incidence (gonio measure --plan replays it)
-        from .scan.plan import Plan
-        Plan([s for p in plans for s in p.sweeps], [(t, args.phi_in) for t in thetas], plans[0].strategy,
-             plans[0].parameters).save(args.output)
+        first_stage_plan(strategy, incidences).save(args.output)
     data = {"strategy": strategy.name, "incidences": thetas, "sweeps": sum(len(p.sweeps) for p in plans),
             "samples": sum(s.samples for p in plans for s in p.sweeps), "rig_time_s": total,
             "note": "adaptive strategies: first stage only" if getattr(strategy, "adaptive", False) else ""}
@@ -174,44 +135,13 @@ def cmd_plan(args) -> int:
 
 
 def load_plan(path: str):
-    """A saved plan (gonio plan -o), checked as data; a malformed file is refused naming
-    the file, the sweep and what is wrong (its fit to the rig is checked on the rig)."""
-    from .scan.plan import Plan, Sweep
+    """A saved plan (gonio plan -o), checked as data by Plan.load; a malformed one is a
+    usage error naming the file, the sweep and what is wrong."""
+    from .scan.plan import Plan, PlanError
     try:
-        text = Path(path).read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise UsageError(f"--plan {path}: cannot read it as a text file ({e}); a plan is the JSON that "
-                         f"`gonio plan ... -o plan.json` writes") from e
-    try:
-        d = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise UsageError(f"--plan {path}: not JSON ({e}); a plan is the JSON that `gonio plan ... -o plan.json` "
-                         f"writes") from e
-    if not isinstance(d, dict) or d.get("format") != "gonio-plan/1":
-        fmt = d.get("format") if isinstance(d, dict) else type(d).__name__
-        raise UsageError(f"--plan {path}: format {fmt!r}, expected 'gonio-plan/1' (gonio plan -o plan.json)")
-    incs = d.get("incidences")
-    if not isinstance(incs, list) or not incs or not all(
-            isinstance(i, list) and len(i) == 2 and all(isinstance(v, (int, float)) for v in i) for i in incs):
-        raise UsageError(f"--plan {path}: 'incidences' is {incs!r}; expected a list of [theta_in, phi_in] "
-                         f"pairs in degrees")
-    sweeps = d.get("sweeps")
-    if not isinstance(sweeps, list) or not sweeps:
-        raise UsageError(f"--plan {path}: 'sweeps' is {sweeps!r}; expected a list of sweeps")
-    out = []
-    fields = {f.name for f in dataclasses.fields(Sweep)}
-    for i, sd in enumerate(sweeps):
-        if not isinstance(sd, dict):
-            raise UsageError(f"--plan {path}: sweep {i} is {sd!r}, not an object")
-        unknown, missing = sorted(set(sd) - fields), sorted({"axis", "start_deg", "end_deg", "velocity_deg_s"} - set(sd))
-        if unknown or missing:
-            raise UsageError(f"--plan {path}: sweep {i} " + "; ".join(
-                ([f"has unknown fields {unknown}"] if unknown else []) + ([f"lacks {missing}"] if missing else [])))
-        try:
-            out.append(Sweep.from_dict(sd))
-        except (TypeError, ValueError) as e:
-            raise UsageError(f"--plan {path}: sweep {i}: {e}") from e
-    return Plan(out, [(float(t), float(p)) for t, p in incs], str(d.get("strategy", "")), d.get("parameters") or {})
+        return Plan.load(path)
+    except PlanError as e:
+        raise UsageError(f"--plan {e}") from e
 
 
 def cmd_measure(args) -> int:
@@ -252,9 +182,8 @@ def cmd_measure(args) -> int:
     with Device(spec) as dev:
         with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("rig time ETA"),
                       TimeRemainingColumn(), console=console, disable=args.json) as progress:
-            path = measure(dev, out, opts, strategy, progress, say=console.print)
-        rig_s = dev.rig_time_s()
-    lost = _lost_samples(path)
+            result = measure(dev, out, opts, strategy, progress, say=console.print)
+    path, rig_s, lost = result.raw_path, result.rig_time_s, result.lost_by_sweep
     text = f"raw data in {path} ({rig_s:.1f} s of rig time)"
     if lost:
         text += (f"\nwarning: {sum(lost.values())} samples lost in sequence gaps in {len(lost)} sweeps "
@@ -264,25 +193,12 @@ def cmd_measure(args) -> int:
     return 0
 
 
-def _lost_samples(path) -> dict[str, int]:
-    """Samples lost in sequence gaps, per sweep of a raw file (only the sweeps that lost any)."""
-    from .storage.raw import RawRun
-    out = {}
-    with RawRun(path) as run:
-        for group in ("dark", "reference", "calibration", *run.incidences()):
-            for g in run.sweeps(group):
-                if int(g.attrs.get("lost", 0)) > 0:
-                    out[g.name.lstrip("/")] = int(g.attrs["lost"])
-    return out
-
-
 def cmd_reduce(args) -> int:
     from .reduce.lamp_stability import LampStability
-    from .reduce.pipeline import grid_of, reduce_run
-    from .storage.reduced import write_reduced
+    from .reduce.pipeline import reduce_run, reduction_warnings, write_reduction
     stability = LampStability.load(args.lamp_stability) if args.lamp_stability else None
     run, cal = reduce_run(args.raw, stability)
-    write_reduced(args.output, run, cal.summary(), grids={k: grid_of(inc) for k, inc in enumerate(run.incidences)})
+    write_reduction(args.output, run, cal)
     rows = []
     for inc in run.incidences:
         t = inc.tau
@@ -290,16 +206,7 @@ def cmd_reduce(args) -> int:
                      "tau_dh": t.value, "sigma": t.sigma, "budget": dataclasses.asdict(t)})
     text = "\n".join(f"theta_in {r['theta_in_deg']:5.1f}: {r['points']:7d} points, tau_dh = {r['tau_dh']:.5f} "
                      f"+- {r['sigma']:.5f}" for r in rows)
-    warnings = list(cal.warnings)
-    lonely = [inc.theta_in_deg for inc in run.incidences if inc.tau is not None and inc.tau.sigma_pointing is None]
-    if lonely and cal.lamp_stability.pointing_rms_deg > 0:
-        # the pointing term is the slope of tau_dh in theta_in times the beam's wander: without
-        # a neighbouring incidence the slope is unknown, and sigma leaves the term out
-        warnings.append(f"theta_in {', '.join(f'{t:g}' for t in lonely)} deg: no neighbouring incidence (same "
-                        f"phi_in), so sigma has no lamp-pointing term (|d tau_dh / d theta_in| x "
-                        f"{cal.lamp_stability.pointing_rms_deg:.4f} deg rms); where tau_dh changes fast with "
-                        f"theta_in (delta-like, banded samples: honeycomb 0.0084 per deg at the normal) measure "
-                        f"a neighbouring incidence too")
+    warnings = reduction_warnings(run, cal)
     text += "".join(f"\nwarning: {w}" for w in warnings)
     _emit(args, {"reduced_file": args.output, "incidences": rows, "warnings": warnings,
                  "calibration": cal.summary()}, f"{text}\nreduced data in {args.output}")
@@ -307,7 +214,7 @@ def cmd_reduce(args) -> int:
 
 
 def cmd_lamp_stability(args) -> int:
-    from .reduce.lamp_stability import from_raw_files
+    from .reduce.lamp_stability_from_raw import from_raw_files
     console = _console(args)
     with console.status("calibrating raw files") as status:
         done = []
@@ -328,55 +235,11 @@ def cmd_lamp_stability(args) -> int:
     return 0
 
 
-def _integrate_inputs(files: list[str]) -> list[tuple[str, list]]:
-    """(file label, incidences) for each input of `gonio integrate`: a reduced file, a raw
-    file (reduced now) or pab-opto text files (read together, so that the transmission and
-    reflection files of one incidence merge).  Anything else is refused by name."""
-    import h5py
-
-    from .storage.raw import FORMAT as RAW_FORMAT
-    from .storage.reduced import FORMAT as REDUCED_FORMAT
-    from .storage.reduced import read_reduced
-    out, text_files = [], []
-    for f in files:
-        p = Path(f)
-        if not p.is_file():
-            raise FileNotFoundError(f"{f}: no such file")
-        if not h5py.is_hdf5(p):
-            text_files.append(f)
-            continue
-        try:
-            with h5py.File(p, "r") as h:
-                fmt = h.attrs.get("format")
-        except OSError as e:
-            raise UsageError(f"{f} looks like an HDF5 file but cannot be opened ({e}); expected a reduced file "
-                             f"({REDUCED_FORMAT}), a raw file ({RAW_FORMAT}) or pab-opto text files") from e
-        if fmt == REDUCED_FORMAT:
-            out.append((f, read_reduced(f).incidences))
-        elif fmt == RAW_FORMAT:
-            from .reduce.pipeline import reduce_run
-            out.append((f, reduce_run(f)[0].incidences))
-        else:
-            raise UsageError(f"{f} is an HDF5 file of format {fmt!r}; expected a reduced file ({REDUCED_FORMAT}), "
-                             f"a raw file ({RAW_FORMAT}) or pab-opto text files")
-    if text_files:
-        from .export.pabopto import parse_pabopto, read_pabopto
-        run = read_pabopto(text_files)   # a malformed file: PabOptoFormatError naming file and line
-        files_of: dict[tuple, list[str]] = {}
-        for f in text_files:             # which files made which incidence (read_pabopto's grouping)
-            q = parse_pabopto(f)
-            key = (round(q.theta_in, 6), round((q.phi_in + 90.0 - q.up_phi) % 360.0, 6) if q.theta_in > 0 else 0.0)
-            files_of.setdefault(key, []).append(Path(f).name)
-        for inc in run.incidences:
-            names = files_of.get((round(inc.theta_in_deg, 6), round(inc.phi_in_deg, 6)), text_files)
-            out.append((", ".join(names), [inc]))
-    return out
-
-
 def cmd_integrate(args) -> int:
     from . import sphere
+    from .inputs import read_labelled_incidences
     rows = []
-    for label, incs in _integrate_inputs(args.files):
+    for label, incs in read_labelled_incidences(args.files):
         for inc in incs:
             if inc.tau is None:
                 inc = sphere.integrate_incidence(inc)
@@ -393,29 +256,10 @@ def cmd_integrate(args) -> int:
     return 0
 
 
-def load_reduced(paths: list[str]):
-    """A ReducedRun from a reduced file, a raw file (reduced now) or pab-opto files."""
-    from .storage.raw import FORMAT as RAW_FORMAT
-    from .storage.reduced import is_reduced_file, read_reduced
-    if len(paths) == 1 and is_reduced_file(paths[0]):
-        return read_reduced(paths[0])
-    if len(paths) == 1:
-        try:
-            import h5py
-            with h5py.File(paths[0], "r") as f:
-                fmt = f.attrs.get("format")
-        except OSError:
-            fmt = None
-        if fmt == RAW_FORMAT:
-            from .reduce.pipeline import reduce_run
-            return reduce_run(paths[0])[0]
-    from .export.pabopto import read_pabopto
-    return read_pabopto(paths)
-
-
 def cmd_fit(args) -> int:
     from .fit.run_fit import fit_run
-    run = load_reduced(args.files)
+    from .inputs import read_run
+    run = read_run(args.files)
     degree = args.degree if args.degree == "auto" else int(args.degree)
     rf = fit_run(run, args.model, reflection_model=args.reflection_model, degree=degree)
     # the residuals go into the file by default: `gonio plot --fit` draws its residual maps from them
@@ -435,6 +279,7 @@ def cmd_fit(args) -> int:
 
 def cmd_export(args) -> int:
     from .export.formats import NEEDS_MODEL, write_export
+    from .inputs import read_run
     run = None
     model = args.fit
     if args.format in NEEDS_MODEL and model is None and len(args.files) == 1 and args.files[0].endswith(".json"):
@@ -443,7 +288,7 @@ def cmd_export(args) -> int:
         raise UsageError(f"--format {args.format} is written from a fitted model: give --fit fit.json "
                          f"(make one with `gonio fit FILE --model cosgauss -o fit.json`)")
     if args.format not in NEEDS_MODEL:
-        run = load_reduced(args.files)
+        run = read_run(args.files)
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     options = {}
     if args.theta_in is not None:
@@ -462,23 +307,14 @@ def cmd_export(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from .plot import save_all
-    from .plot.inplane import save_in_plane
-    from .plot.mountain import save_mountain
-    run = load_reduced(args.files)
-    out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
+    from .inputs import read_run
+    from .plot import save_all, save_measured
+    run = read_run(args.files)
     if args.fit:
-        from .fit.run_fit import RunFit, read_fit_json
-        model, fits, meta = read_fit_json(args.fit)
-        written = save_all(out, run, RunFit(run.sample_name, fits, [], model, {}, [], {}))
-    else:  # the measured points alone
-        written = []
-        for inc in run.incidences:
-            tag = f"theta{inc.theta_in_deg:05.1f}_phi{inc.phi_in_deg:05.1f}"
-            written.append(save_mountain(out / f"mountain_transmission_{tag}.png", inc=inc, side="transmission",
-                                         title=f"{run.sample_name}: theta_in {inc.theta_in_deg:g} deg"))
-            written.append(save_in_plane(out / f"inplane_{tag}.png", inc))
+        from .fit.run_fit import RunFit
+        written = save_all(args.output, run, RunFit.read(args.fit, run.sample_name))
+    else:
+        written = save_measured(args.output, run)
     _emit(args, {"plots": [str(p) for p in written]}, "\n".join(str(p) for p in written))
     return 0
 

@@ -1,10 +1,21 @@
-"""A measurement from start to raw file (DESIGN.md 5):
+"""A measurement from start to raw file (DESIGN.md 5), in named steps:
 
-connect and check -> enable and home the axes -> dark (shutter closed, every stage,
-two detector positions) -> reference beam with the holder empty (find, raster, lag
-calibration) -> the sample in -> per incidence: turn the sample, run the strategy's
-plans -> a closing reference (lamp check) -> done.  Every sweep is in the raw file as
-soon as it completes; an interrupted run keeps what it measured.
+    Measurement(...)      the run checked against the rig before anything moves; the raw
+                          file opened with the plan as known now; the executor
+    .home_axes()          every axis enabled and homed
+    .dark()               shutter closed, every gain stage at two detector positions
+    .reference()          the holder emptied; the beam found, rastered, the lag calibrated
+    .insert_sample()      the sample in
+    .incidence(k)         the sample turned, the strategy's plans, the peak block
+    .closing_reference()  the holder emptied again: a second raster, the lamp check
+    .finish()             the plan as executed, the shutter closed: a MeasureResult
+
+measure() runs them in that order; each step can be run alone on a connected device once
+the ones it needs have run.  Every sweep is in the raw file as soon as it completes (an
+interrupted run keeps what it measured), and the steps take what they need from what the
+executor returned.  Only the calibration reads the flushed file back: it is the
+reduction's calibrate(), which takes the run's attributes and every group, as the
+reduction of the finished file will.
 """
 from __future__ import annotations
 
@@ -18,98 +29,22 @@ from . import __version__
 from .driver.acquisition import max_sample_rate_hz, set_shutter
 from .driver.axes import all_axes
 from .driver.device import Device, DeviceError
-from .execute import Executor
+from .driver.operator import Operator
+from .execute import ExecutedSweep, Executor
 from .geometry import axes_for_incidence
-from .reduce.dark import dark_from_sweeps
+from .od_names import ADC_FULL_SCALE, EMCY_ERROR_RESET, GAIN_SETTLING_TIME, GAIN_TIME_CONSTANT, GAIN_TRANSIMPEDANCE
+from .reduce.dark import Dark, dark_from_sweeps
 from .reduce.electronics import Electronics
-from .reduce.pipeline import Calibration, quick_look
+from .reduce.pipeline import Calibration, calibrate, quick_look
 from .reduce.reference import beam_center, beam_extent_deg
-from .reduce.samples import sweep_samples
+from .reduce.samples import SweepSamples, sweep_samples
 from .scan import peak_block
 from .scan.detector_space import Frame
 from .scan.plan import Plan, PlanError, validate
 from .scan.standard import (FINDER_HALF_WIDTH_DEG, dark_plan, lag_calibration_plan, reference_finder_plan,
                             reference_plan)
-from .scan.strategy import Incidence, Strategy
+from .scan.strategy import Incidence, Look, Strategy, first_stage_plan
 from .storage.raw import RawRun, RawWriter
-
-
-class Operator:
-    """The person at the rig.  On a simulated rig the simulator's operator does the same
-    (the host never imports the simulator: it uses what the bus offers): in-process the
-    bus's rig.operator; behind `gonio-sim serve` (a socketcand URI) the endpoint's
-    "< gonio_sim operator ... >" command, sent on a second connection of its own.  A real
-    socketcand gateway refuses that command ("< error ... >", no frame on the CAN bus), and
-    then, as on every other bus, a person is asked."""
-
-    ENDPOINT_TIMEOUT_S = 5.0
-
-    def __init__(self, device: Device, say=print, ask=input):
-        rig = device.simulated_rig
-        self.hands = getattr(rig, "operator", None) if rig is not None else None
-        self.say, self.ask = say, ask
-        kw = device.spec.kwargs
-        self.endpoint = ((kw["host"], int(kw["port"])) if self.hands is None and kw.get("interface") == "socketcand"
-                         else None)   # (host, port) while it may be a simulator's live endpoint
-        self.served = False           # the endpoint has answered as a simulator's
-
-    def _endpoint_hands(self, action: str) -> bool:
-        """Asks a `gonio-sim serve` endpoint to do `action`; False when it is not one (a
-        gateway next to a real rig), after which a person is asked."""
-        if self.endpoint is None:
-            return False
-        import socket
-
-        def reply(sock) -> str:
-            buf = b""
-            while b">" not in buf:
-                chunk = sock.recv(256)
-                if not chunk:
-                    break
-                buf += chunk
-            return buf.decode("ascii", errors="replace").split(">", 1)[0].strip("< ")
-
-        try:
-            with socket.create_connection(self.endpoint, timeout=self.ENDPOINT_TIMEOUT_S) as sock:
-                reply(sock)                                    # the greeting, "< hi >"
-                sock.sendall(f"< gonio_sim operator {action} >".encode())
-                words = reply(sock).split()
-        except OSError as e:
-            if self.served:   # it was the simulator a moment ago: the run cannot go on unseen
-                raise DeviceError(f"the simulated rig at {self.endpoint[0]}:{self.endpoint[1]} did not answer "
-                                  f"the operator's {action.replace('_', ' ')}: {e}") from e
-            words = []
-        if words[:2] == ["gonio_sim", "error"]:
-            raise DeviceError(f"the simulated rig at {self.endpoint[0]}:{self.endpoint[1]} could not "
-                              f"{action.replace('_', ' ')}: {' '.join(words[2:])}")
-        if words[:2] != ["gonio_sim", "ok"]:
-            if self.served:
-                raise DeviceError(f"the simulated rig at {self.endpoint[0]}:{self.endpoint[1]} answered the "
-                                  f"operator's {action.replace('_', ' ')} with {' '.join(words) or 'nothing'}")
-            self.endpoint = None
-            return False
-        self.served = True
-        return True
-
-    def remove_sample(self) -> None:
-        if self.hands is not None:
-            self.hands.remove_sample()
-            self.say("operator (simulated): sample holder emptied")
-        elif self._endpoint_hands("remove_sample"):
-            self.say(f"operator (simulated, at the live endpoint {self.endpoint[0]}:{self.endpoint[1]}): "
-                     f"sample holder emptied")
-        else:
-            self.ask("Remove the sample (empty holder) and press Enter ")
-
-    def insert_sample(self, name: str) -> None:
-        if self.hands is not None:
-            self.hands.insert_sample()
-            self.say(f"operator (simulated): sample '{name}' inserted")
-        elif self._endpoint_hands("insert_sample"):
-            self.say(f"operator (simulated, at the live endpoint {self.endpoint[0]}:{self.endpoint[1]}): "
-                     f"sample '{name}' inserted")
-        else:
-            self.ask(f"Insert the sample '{name}' and press Enter ")
 
 
 @dataclasses.dataclass
@@ -124,6 +59,16 @@ class MeasureOptions:
     peak_block: bool = True      # re-measure a delta-like peak in one lamp state (scan/peak_block.py)
 
 
+@dataclasses.dataclass(frozen=True)
+class MeasureResult:
+    """What a finished run measured."""
+    raw_path: str
+    rig_time_s: float            # at the end of the run
+    lost_by_sweep: dict          # sweep group ("incidence_00/sweep_0003") -> samples lost in sequence
+                                 # gaps, only the sweeps that lost any, in the raw file's order
+    plan: Plan                   # as executed: dark, reference and calibration sweeps included
+
+
 def device_metadata(dev: Device) -> dict:
     ident = dev.identity
     return {
@@ -135,48 +80,38 @@ def device_metadata(dev: Device) -> dict:
         "rig": "simulated" if dev.spec.simulated else "hardware",
         "host_version": __version__,
         "scales": {n: [s.numerator, s.denominator] for n, s in dev.scales.items()},
-        "electronics": {"transimpedance_v_a": [dev.read(0x2121, k) for k in range(1, 9)],
-                        "time_constant_us": [dev.read(0x2122, k) for k in range(1, 9)],
-                        "settling_time_us": [dev.read(0x2123, k) for k in range(1, 9)],
-                        "adc_full_scale_v": dev.read(0x2124, 0)},
+        "electronics": {"transimpedance_v_a": [dev.read(*e) for e in GAIN_TRANSIMPEDANCE],
+                        "time_constant_us": [dev.read(*e) for e in GAIN_TIME_CONSTANT],
+                        "settling_time_us": [dev.read(*e) for e in GAIN_SETTLING_TIME],
+                        "adc_full_scale_v": dev.read(*ADC_FULL_SCALE)},
     }
 
 
-def _calibrate_live(run: RawRun) -> Calibration:
-    from .reduce.pipeline import calibrate
-    return calibrate(run)
+def checked_options(dev: Device, options: MeasureOptions, strategy: Strategy, say=print) -> MeasureOptions:
+    """The options as the run uses them, checked before anything moves: a strategy that
+    samples faster than the bus carries is refused (DeviceError), an incidence the sample
+    axes cannot set raises; on a slow bus the calibration plans run at what it carries."""
+    bus_max = max_sample_rate_hz(dev)
+    asked = getattr(strategy, "rate_hz", None)
+    if asked is not None and asked > bus_max:
+        raise DeviceError(f"the {strategy.name} strategy samples at {asked} Hz, more than the bus carries "
+                          f"({bus_max} Hz); choose --rate {bus_max} or less")
+    if options.rate_hz > bus_max:
+        say(f"calibration plans at {bus_max} samples/s (the bus carries no more; asked {options.rate_hz})")
+        options = dataclasses.replace(options, rate_hz=bus_max)
+    for t in options.theta_in_deg:
+        axes_for_incidence(t, options.phi_in_deg)
+    return options
 
 
-def _reference_raster(ex: Executor, writer: RawWriter, out_path, plan: Plan, scales: dict, say, what: str) -> None:
-    """The reference raster with its flank line before and after it (scan/standard.py),
-    run again while the two passes disagree: an arc jump inside the raster moves the beam
-    between its lines, and Sigma would then be the integral of two beams.  Superseded
-    attempts stay in the file, listed in the reference group's `superseded` attribute,
-    which the reduction reads."""
-    with RawRun(out_path) as run:
-        superseded = list(json.loads(run.f["reference"].attrs.get("superseded", "[]")))
-    for attempt in range(1, peak_block.MAX_ATTEMPTS + 1):
-        names = ex.run(plan)
-        with RawRun(out_path) as run:
-            electronics = Electronics.from_metadata(run.attr("electronics"))
-            dark = dark_from_sweeps(run.sweeps("dark"))
-            by_name = {g.name: g for g in run.sweeps("reference")}
-            r0 = float(np.mean(by_name[names[0]]["reference_raw"][()])) - dark.reference_offset_counts
-            first, last = (sweep_samples(by_name[n], electronics, dark, scales, r0) for n in (names[0], names[-1]))
-        try:
-            check = peak_block.check_sweeps(first, last, rel=peak_block.CHECK_REL_REFERENCE)
-        except ValueError as e:
-            writer.add_event({"warning": f"{what}: {e}; the raster is used unchecked"})
-            return
-        say(f"  {what} check line: {100 * check.change_rel:+.3f} %, {1e3 * check.shift_deg:+.2f} mdeg -> "
-            f"{'steady' if check.stable else 'the beam moved during the raster'}")
-        if check.stable:
-            return
-        if attempt < peak_block.MAX_ATTEMPTS:   # run it again; the last attempt is used regardless
-            superseded += names
-            writer.set_attrs("reference", superseded=superseded)
-    writer.add_event({"warning": f"{what}: the beam moved in each of {peak_block.MAX_ATTEMPTS} rasters; "
-                                 f"the last one is used"})
+def run_metadata(dev: Device, options: MeasureOptions, strategy: Strategy) -> dict:
+    """The raw file's root attributes when the run starts: the device's and the run's."""
+    meta = device_metadata(dev) | {"sample_name": options.sample_name, "operator_notes": options.notes,
+                                   "strategy": strategy.name, "theta_in_deg": options.theta_in_deg,
+                                   "phi_in_deg": options.phi_in_deg, "rate_hz": options.rate_hz}
+    if isinstance(strategy, Replay):
+        meta["replayed_plan"] = strategy.source
+    return meta
 
 
 # The reference raster covers the beam out to where the finder saw 1e-5 of its peak, and
@@ -198,48 +133,6 @@ def raster_half_width_deg(extent_deg: float, writer: RawWriter, say) -> float:
     return hw
 
 
-def _measure_peak_block(ex: Executor, writer: RawWriter, out_path, cal: Calibration, group: str,
-                        inc: Incidence, options: MeasureOptions, say) -> None:
-    """The incidence's delta-like peak, if it has one, measured again as one short block
-    until its check line agrees with itself (scan/peak_block.py); the accepted block is
-    recorded in the group's `peak_block` attribute, which the reduction reads."""
-    with RawRun(out_path) as run:
-        look = quick_look(run, cal, group)
-    box = peak_block.find_peak_box(look, Frame(inc))
-    if box is None:
-        return
-    record = {"box": box.to_dict(), "attempts": []}
-    for attempt in range(1, peak_block.MAX_ATTEMPTS + 1):
-        pos = ex.positions_deg()
-        plan = peak_block.block_plan(look, inc, box, attempt, start_deg=(pos[3], pos[4]),
-                                     max_rate_hz=options.rate_hz)
-        if plan is None:
-            return
-        names = ex.run(plan, group_of=lambda s, g=group: g)
-        with RawRun(out_path) as run:
-            look_now = quick_look(run, cal, group)
-            order = [g.name for g in run.sweeps(group)]
-        first, last = order.index(names[0]), order.index(names[-1])
-        try:
-            check = peak_block.check_block(look_now, first, last)
-        except ValueError as e:
-            # the check line has too few usable samples (saturated, settling): the block
-            # cannot be verified; its sweeps stay as ordinary data beside the strategy's
-            writer.add_event({"incidence": group, "warning": f"peak block {attempt}: {e}; not used"})
-            return
-        record["attempts"].append({"sweeps": names, "check": check.to_dict()})
-        say(f"  peak block {attempt}: {len(names)} sweeps over u {box.u_deg[0]:+.2f}..{box.u_deg[1]:+.2f}, "
-            f"e {box.e_deg[0]:+.2f}..{box.e_deg[1]:+.2f} deg; check line {100 * check.change_rel:+.3f} %, "
-            f"{1e3 * check.shift_deg:+.2f} mdeg -> {'steady' if check.stable else 'the beam moved: again'}")
-        if check.stable:
-            break
-    else:
-        writer.add_event({"incidence": group, "warning": f"peak block: the beam moved in each of "
-                          f"{peak_block.MAX_ATTEMPTS} attempts; the last one is used"})
-    record["accepted"] = record["attempts"][-1]["sweeps"]
-    writer.set_attrs(group, peak_block=record)
-
-
 def note_emergencies(dev: Device, writer: RawWriter, since: int, during: str, say=print,
                      sweeps: tuple = ()) -> int:
     """The controller's emergencies since index `since` that no sweep recorded (those of
@@ -251,7 +144,7 @@ def note_emergencies(dev: Device, writer: RawWriter, since: int, during: str, sa
         if any(t0 <= e.timestamp <= t1 for t0, t1 in sweeps):
             continue
         writer.add_event({"emcy": e.describe(), "during": during, "rig_time_s": e.timestamp})
-        if e.code != 0x0000:
+        if e.code != EMCY_ERROR_RESET:
             say(f"  warning: {e.describe()} during {during} at {e.timestamp:.3f} s of rig time")
     return since + len(new)
 
@@ -268,26 +161,26 @@ class ReportingExecutor(Executor):
         self.say = say
         self.lost = {}          # raw-file group of the sweep -> samples lost
 
-    def run(self, plan, group_of=lambda s: s.kind):
+    def run(self, plan, group_of=lambda s: s.kind) -> list[ExecutedSweep]:
         with self.dev.listener.cond:
             first_emcy = len(self.dev.listener.emergencies)
-        names = super().run(plan, group_of)
-        windows = tuple(tuple(json.loads(self.writer.f[n].attrs["rig_time_s"])) for n in names)
+        done = super().run(plan, group_of)
+        windows = tuple(tuple(json.loads(e.record.attrs["rig_time_s"])) for e in done)
         note_emergencies(self.dev, self.writer, first_emcy, f"positioning and set-up ({plan.strategy or 'plan'})",
                          self.say, windows)
-        for name in names:
-            a = self.writer.f[name].attrs
+        for e in done:
+            a = e.record.attrs
             lost, kept, missing = int(a["lost"]), int(a["kept"]), int(a["missing"])
             if lost <= 0:
                 continue
-            self.lost[name] = lost
+            self.lost[e.name] = lost
             sweep = json.loads(a["sweep"])
-            msg = (f"{name}: {lost} of {kept} samples lost in sequence gaps ({missing} missing in all; "
+            msg = (f"{e.name}: {lost} of {kept} samples lost in sequence gaps ({missing} missing in all; "
                    f"{sweep.get('tag') or sweep.get('kind')}, axis {a['axis']})")
-            self.writer.add_event({"sweep_group": name, "warning": msg, "lost": lost, "rig_time_s":
+            self.writer.add_event({"sweep_group": e.name, "warning": msg, "lost": lost, "rig_time_s":
                                    json.loads(a["rig_time_s"])[-1]})
             self.say(f"  warning: {msg}")
-        return names
+        return done
 
 
 class Replay(Strategy):
@@ -352,116 +245,267 @@ def planned(strategy: Strategy, options: MeasureOptions) -> Plan:
     if isinstance(strategy, Replay):
         return Plan([s for s in strategy.plan.sweeps if s.kind == "measure"], incidences, strategy.plan.strategy,
                     strategy.plan.parameters)
-    probe, sweeps, params = copy.deepcopy(strategy), [], {}
-    for k, (t, p) in enumerate(incidences):
-        rot, swivel = axes_for_incidence(t, p)
-        first = next(probe.plans(Incidence(k, t, p, rot, swivel)))
-        sweeps += first.sweeps
-        params = first.parameters
-    return Plan(sweeps, incidences, strategy.name, params)
+    return first_stage_plan(copy.deepcopy(strategy), incidences)
+
+
+class _IncidenceSweeps:
+    """One incidence's sweeps so far, in the order they ran (the raw file's), with their
+    samples as the quick look takes them, each computed once."""
+
+    def __init__(self, group: str, cal: Calibration):
+        self.group, self.cal = group, cal
+        self.sweeps: list[ExecutedSweep] = []
+        self.samples: list[SweepSamples] = []
+
+    def add(self, done: list[ExecutedSweep]) -> list[str]:
+        """Adds sweeps just run; returns their names."""
+        c = self.cal
+        for e in done:
+            self.sweeps.append(e)
+            self.samples.append(sweep_samples(e.record, c.electronics, c.dark, c.scales, c.reference.r0_counts))
+        return [e.name for e in done]
+
+    def look(self) -> Look:
+        return quick_look(self.samples, self.cal)
+
+    def index(self, name: str) -> int:
+        return [e.name for e in self.sweeps].index(name)
+
+
+def _file_order(name: str) -> tuple:
+    """Sorts a sweep's group name ("/incidence_00/sweep_0003") as the raw file lists them:
+    dark, reference, calibration, the incidences; within a group by name."""
+    group, sweep = name.strip("/").split("/")
+    fixed = ("dark", "reference", "calibration")
+    return (fixed.index(group) if group in fixed else len(fixed), group, sweep)
+
+
+class Measurement:
+    """One run between its steps (module docstring): the device, the raw file being
+    written, the executor, the options, and what the steps found -- the dark sweeps,
+    the beam, the calibration.  Leaving it (a context manager) closes the raw file,
+    whatever happened."""
+
+    def __init__(self, dev: Device, out_path, options: MeasureOptions, strategy: Strategy, progress=None,
+                 say=print, operator: Operator | None = None):
+        self.dev, self.strategy, self.say = dev, strategy, say
+        self.options = checked_options(dev, options, strategy, say)
+        self.operator = operator or Operator(dev, say)
+        if isinstance(strategy, Replay):   # the saved plan against this rig, before anything moves
+            strategy.check({n: a.kinematics() for n, a in all_axes(dev).items()}, max_sample_rate_hz(dev))
+        start_plan = planned(strategy, self.options)
+        meta = run_metadata(dev, self.options, strategy)
+        self.electronics = Electronics.from_metadata(meta["electronics"])
+        self.scales = {n: float(s) for n, s in dev.scales.items()}
+        self.raw_path = str(out_path)
+        self.writer = RawWriter(out_path, meta)
+        try:
+            # the plan as known now, so that an interrupted run has it; replaced by the plan
+            # as executed at the end (plan_status says which the file holds)
+            self.writer.set_attrs(None, plan=json.loads(start_plan.to_json()), plan_status="planned")
+            self.ex = ReportingExecutor(dev, self.writer, progress, say)
+            self.writer.set_attrs(None, kinematics={n: dataclasses.asdict(k) | {"increments_per_degree": str(
+                k.increments_per_degree)} for n, k in self.ex.kinematics.items()})
+        except BaseException:
+            self.writer.close()
+            raise
+        self.dark_sweeps: list[ExecutedSweep] = []
+        self.dark_level: Dark | None = None               # from the dark sweeps, once the reference needs it
+        self.beam_deg: tuple[float, float] | None = None  # the beam's centre (azimuth, elevation)
+        self.half_width_deg: float | None = None          # of the opening raster, which the closing repeats
+        self.cal: Calibration | None = None
+        self._superseded: list[str] = []                  # the reference group's `superseded`
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.writer.close()
+
+    def home_axes(self) -> None:
+        """Every axis enabled and homed, in turn; the emergencies that came meanwhile are
+        noted (a fatal one raises DeviceError)."""
+        with self.dev.listener.cond:
+            first_emcy = len(self.dev.listener.emergencies)
+        for n, a in self.ex.axes.items():
+            a.enable()
+            self.say(f"axis {n} ({a.name}) homed at {a.to_degrees(a.home()):.4f} deg")
+            first_emcy = note_emergencies(self.dev, self.writer, first_emcy, f"enabling and homing axis {n}",
+                                          self.say)
+
+    def dark(self) -> list[ExecutedSweep]:
+        """Shutter closed: a short sweep per gain stage at each of two detector positions
+        (scan/standard.py dark_plan).  Returns the sweeps."""
+        self.say("dark: shutter closed, 8 gain stages at 2 detector positions")
+        self.dark_sweeps = self.ex.run(dark_plan(self.options.rate_hz))
+        return self.dark_sweeps
+
+    def reference(self) -> Calibration:
+        """The holder emptied; the beam found (two crossing passes), a raster over it as
+        wide as the finder saw it (checked, and run again while the beam moves in it), the
+        amplifier lag measured through it (options.lag_calibration); then the calibration
+        of all that (Sigma, R0, the detector offsets), stored with the run.  Needs the
+        dark."""
+        rate = self.options.rate_hz
+        self.operator.remove_sample()
+        self.say("reference beam: finding it, then a raster over it")
+        found = self.ex.run(reference_finder_plan(rate))
+        self.dark_level = dark_from_sweeps([e.record for e in self.dark_sweeps])
+        finder = [sweep_samples(e.record, self.electronics, self.dark_level, self.scales, None) for e in found]
+        caz, cel, peak = beam_center(finder)
+        half_width = raster_half_width_deg(beam_extent_deg(finder, caz, cel), self.writer, self.say)
+        self.beam_deg, self.half_width_deg = (caz, cel), half_width
+        self.say(f"beam found at azimuth {caz:.3f}, elevation {cel:.3f} deg, peak {peak:.3e} A; "
+                 f"raster +-{half_width:.2f} deg")
+        self._reference_raster(reference_plan(caz, cel, rate, half_width_deg=half_width), "reference")
+        if self.options.lag_calibration:
+            self.ex.run(lag_calibration_plan(caz, cel, rate_hz=rate))
+        cal = self.cal = self._calibration()
+        self.writer.set_attrs("reference", **{"summary": cal.summary()})
+        self.say(f"reference: Sigma = {cal.reference.sigma_a_sr:.4e} A sr (+- "
+                 f"{100 * cal.reference.sigma_rel_uncertainty:.3f} %), detector offsets az "
+                 f"{cal.offsets.azimuth_deg:+.4f} el {cal.offsets.elevation_deg:+.4f} deg")
+        for c in cal.lag_checks:
+            self.say(f"  registration at {c.velocity_deg_s:g} deg/s: up-down {c.offset_raw_deg * 1e3:+.2f} mdeg "
+                     f"raw, {c.offset_deg * 1e3:+.2f} mdeg compensated (stages {list(c.stages)})")
+        return cal
+
+    def insert_sample(self) -> None:
+        self.operator.insert_sample(self.options.sample_name)
+
+    def incidence(self, k: int) -> list[ExecutedSweep]:
+        """Incidence k of options.theta_in_deg: the sample turned, the strategy's plans
+        run, each after a quick look at what the ones before it measured, then the peak
+        block (options.peak_block).  Needs the reference; returns the incidence's sweeps."""
+        o = self.options
+        theta = o.theta_in_deg[k]
+        rot, swivel = axes_for_incidence(theta, o.phi_in_deg)
+        inc = Incidence(k, theta, o.phi_in_deg, rot, swivel)
+        measured = _IncidenceSweeps(self.writer.incidence_group(k), self.cal)
+        self.writer.set_attrs(measured.group, theta_in_deg=theta, phi_in_deg=o.phi_in_deg, rotation_deg=rot,
+                              swivel_deg=swivel)
+        self.say(f"incidence {k}: theta_in {theta:g} deg, phi_in {o.phi_in_deg:g} deg "
+                 f"(rotation {rot:g}, swivel {swivel:g})")
+        gen = self.strategy.plans(inc)
+        plan = next(gen)
+        while plan is not None:
+            measured.add(self.ex.run(plan, group_of=lambda s, g=measured.group: g))
+            try:
+                plan = gen.send(measured.look())
+            except StopIteration:
+                plan = None
+        if o.peak_block:
+            self._peak_block(inc, measured)
+        return measured.sweeps
+
+    def closing_reference(self) -> None:
+        """The holder emptied again and the opening raster's beam rastered once more at
+        0.2 deg: the lamp's change over the run (reduce/pipeline.py lamp_interpolation).
+        Needs the reference."""
+        self.operator.remove_sample()
+        caz, cel = self.beam_deg
+        closing = reference_plan(caz, cel, self.options.rate_hz, half_width_deg=self.half_width_deg,
+                                 spacing_deg=0.2)
+        closing.sweeps = [dataclasses.replace(s, tag="closing:" + s.tag) for s in closing.sweeps]
+        self._reference_raster(closing, "closing reference")
+
+    def finish(self) -> MeasureResult:
+        """The plan as executed into the file, the shutter closed; what the run measured."""
+        o = self.options
+        executed = Plan(self.ex.executed, [(t, o.phi_in_deg) for t in o.theta_in_deg], self.strategy.name)
+        self.writer.set_attrs(None, plan=json.loads(executed.to_json()), plan_status="executed",
+                              rig_time_s=self.dev.rig_time_s())
+        set_shutter(self.dev, False)
+        rig_s, lost = self.dev.rig_time_s(), self.ex.lost
+        self.say(f"done: {len(self.ex.executed)} sweeps, {rig_s:.1f} s of rig time"
+                 + (f"; {sum(lost.values())} samples lost in {len(lost)} sweeps (events in the raw file)"
+                    if lost else ""))
+        return MeasureResult(self.raw_path, rig_s, {n.lstrip("/"): lost[n] for n in sorted(lost, key=_file_order)},
+                             executed)
+
+    def _calibration(self) -> Calibration:
+        """The reduction's calibration of the file so far.  This one reads the flushed file:
+        calibrate() takes the run's attributes and every group (the gain ratios from every
+        stage switch, the superseded rasters), as the reduction of the finished file does."""
+        self.writer.f.flush()
+        with RawRun(self.writer.path) as run:  # a second reader of the flushed file
+            return calibrate(run)
+
+    def _reference_raster(self, plan: Plan, what: str) -> None:
+        """The reference raster with its flank line before and after it (scan/standard.py),
+        run again while the two passes disagree: an arc jump inside the raster moves the beam
+        between its lines, and Sigma would then be the integral of two beams.  Superseded
+        attempts stay in the file, listed in the reference group's `superseded` attribute,
+        which the reduction reads."""
+        for attempt in range(1, peak_block.MAX_ATTEMPTS + 1):
+            done = self.ex.run(plan)
+            r0 = float(np.mean(done[0].record["reference_raw"][()])) - self.dark_level.reference_offset_counts
+            first, last = (sweep_samples(e.record, self.electronics, self.dark_level, self.scales, r0)
+                           for e in (done[0], done[-1]))
+            try:
+                check = peak_block.check_sweeps(first, last, rel=peak_block.CHECK_REL_REFERENCE)
+            except ValueError as e:
+                self.writer.add_event({"warning": f"{what}: {e}; the raster is used unchecked"})
+                return
+            self.say(f"  {what} check line: {100 * check.change_rel:+.3f} %, {1e3 * check.shift_deg:+.2f} mdeg -> "
+                     f"{'steady' if check.stable else 'the beam moved during the raster'}")
+            if check.stable:
+                return
+            if attempt < peak_block.MAX_ATTEMPTS:   # run it again; the last attempt is used regardless
+                self._superseded += [e.name for e in done]
+                self.writer.set_attrs("reference", superseded=self._superseded)
+        self.writer.add_event({"warning": f"{what}: the beam moved in each of {peak_block.MAX_ATTEMPTS} rasters; "
+                                          f"the last one is used"})
+
+    def _peak_block(self, inc: Incidence, measured: _IncidenceSweeps) -> None:
+        """The incidence's delta-like peak, if it has one, measured again as one short block
+        until its check line agrees with itself (scan/peak_block.py); the accepted block is
+        recorded in the group's `peak_block` attribute, which the reduction reads."""
+        look = measured.look()
+        box = peak_block.find_peak_box(look, Frame(inc))
+        if box is None:
+            return
+        group = measured.group
+        record = {"box": box.to_dict(), "attempts": []}
+        for attempt in range(1, peak_block.MAX_ATTEMPTS + 1):
+            pos = self.ex.positions_deg()
+            plan = peak_block.block_plan(look, inc, box, attempt, start_deg=(pos[3], pos[4]),
+                                         max_rate_hz=self.options.rate_hz)
+            if plan is None:
+                return
+            names = measured.add(self.ex.run(plan, group_of=lambda s, g=group: g))
+            look_now = measured.look()
+            first, last = measured.index(names[0]), measured.index(names[-1])
+            try:
+                check = peak_block.check_block(look_now, first, last)
+            except ValueError as e:
+                # the check line has too few usable samples (saturated, settling): the block
+                # cannot be verified; its sweeps stay as ordinary data beside the strategy's
+                self.writer.add_event({"incidence": group, "warning": f"peak block {attempt}: {e}; not used"})
+                return
+            record["attempts"].append({"sweeps": names, "check": check.to_dict()})
+            self.say(f"  peak block {attempt}: {len(names)} sweeps over u {box.u_deg[0]:+.2f}..{box.u_deg[1]:+.2f}, "
+                     f"e {box.e_deg[0]:+.2f}..{box.e_deg[1]:+.2f} deg; check line {100 * check.change_rel:+.3f} %, "
+                     f"{1e3 * check.shift_deg:+.2f} mdeg -> {'steady' if check.stable else 'the beam moved: again'}")
+            if check.stable:
+                break
+        else:
+            self.writer.add_event({"incidence": group, "warning": f"peak block: the beam moved in each of "
+                                   f"{peak_block.MAX_ATTEMPTS} attempts; the last one is used"})
+        record["accepted"] = record["attempts"][-1]["sweeps"]
+        self.writer.set_attrs(group, peak_block=record)
 
 
 def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, progress=None, say=print,
-            operator: Operator | None = None) -> str:
-    """Runs a whole measurement on a connected device; returns the raw file's path."""
-    bus_max = max_sample_rate_hz(dev)
-    asked = getattr(strategy, "rate_hz", None)
-    if asked is not None and asked > bus_max:
-        raise DeviceError(f"the {strategy.name} strategy samples at {asked} Hz, more than the bus carries "
-                          f"({bus_max} Hz); choose --rate {bus_max} or less")
-    if options.rate_hz > bus_max:   # a slow bus: the calibration plans at what it carries
-        say(f"calibration plans at {bus_max} samples/s (the bus carries no more; asked {options.rate_hz})")
-        options = dataclasses.replace(options, rate_hz=bus_max)
-    for t in options.theta_in_deg:
-        axes_for_incidence(t, options.phi_in_deg)  # bad incidences fail before anything moves
-    operator = operator or Operator(dev, say)
-    axes = all_axes(dev)
-    if isinstance(strategy, Replay):   # the saved plan against this rig, before anything moves
-        strategy.check({n: a.kinematics() for n, a in axes.items()}, max_sample_rate_hz(dev))
-    start_plan = planned(strategy, options)
-    meta = device_metadata(dev) | {"sample_name": options.sample_name, "operator_notes": options.notes,
-                                   "strategy": strategy.name, "theta_in_deg": options.theta_in_deg,
-                                   "phi_in_deg": options.phi_in_deg, "rate_hz": options.rate_hz}
-    if isinstance(strategy, Replay):
-        meta["replayed_plan"] = strategy.source
-    writer = RawWriter(out_path, meta)
-    try:
-        # the plan as known now, so that an interrupted run has it; replaced by the plan
-        # as executed at the end (plan_status says which the file holds)
-        writer.set_attrs(None, plan=json.loads(start_plan.to_json()), plan_status="planned")
-        ex = ReportingExecutor(dev, writer, progress, say)
-        writer.set_attrs(None, kinematics={n: dataclasses.asdict(k) | {"increments_per_degree": str(
-            k.increments_per_degree)} for n, k in ex.kinematics.items()})
-        with dev.listener.cond:
-            first_emcy = len(dev.listener.emergencies)
-        for n, a in axes.items():
-            a.enable()
-            say(f"axis {n} ({a.name}) homed at {a.to_degrees(a.home()):.4f} deg")
-            first_emcy = note_emergencies(dev, writer, first_emcy, f"enabling and homing axis {n}", say)
-
-        say("dark: shutter closed, 8 gain stages at 2 detector positions")
-        ex.run(dark_plan(options.rate_hz))
-
-        operator.remove_sample()
-        say("reference beam: finding it, then a raster over it")
-        ex.run(reference_finder_plan(options.rate_hz))
-        writer.f.flush()
-        with RawRun(out_path) as run:  # a second reader of the flushed file
-            electronics = Electronics.from_metadata(run.attr("electronics"))
-            scales = {n: float(s) for n, s in dev.scales.items()}
-            dark = dark_from_sweeps(run.sweeps("dark"))
-            finder = [sweep_samples(g, electronics, dark, scales, None) for g in run.sweeps("reference")]
-        caz, cel, peak = beam_center(finder)
-        half_width = raster_half_width_deg(beam_extent_deg(finder, caz, cel), writer, say)
-        say(f"beam found at azimuth {caz:.3f}, elevation {cel:.3f} deg, peak {peak:.3e} A; "
-            f"raster +-{half_width:.2f} deg")
-        _reference_raster(ex, writer, out_path, reference_plan(caz, cel, options.rate_hz, half_width_deg=half_width),
-                          scales, say, "reference")
-        if options.lag_calibration:
-            ex.run(lag_calibration_plan(caz, cel, rate_hz=options.rate_hz))
-        with RawRun(out_path) as run:
-            cal = _calibrate_live(run)
-        writer.set_attrs("reference", **{"summary": cal.summary()})
-        say(f"reference: Sigma = {cal.reference.sigma_a_sr:.4e} A sr (+- {100 * cal.reference.sigma_rel_uncertainty:.3f} %),"
-            f" detector offsets az {cal.offsets.azimuth_deg:+.4f} el {cal.offsets.elevation_deg:+.4f} deg")
-        for c in cal.lag_checks:
-            say(f"  registration at {c.velocity_deg_s:g} deg/s: up-down {c.offset_raw_deg * 1e3:+.2f} mdeg raw, "
-                f"{c.offset_deg * 1e3:+.2f} mdeg compensated (stages {list(c.stages)})")
-
-        operator.insert_sample(options.sample_name)
-        for k, theta in enumerate(options.theta_in_deg):
-            rot, swivel = axes_for_incidence(theta, options.phi_in_deg)
-            inc = Incidence(k, theta, options.phi_in_deg, rot, swivel)
-            group = writer.incidence_group(k)
-            writer.set_attrs(group, theta_in_deg=theta, phi_in_deg=options.phi_in_deg, rotation_deg=rot,
-                             swivel_deg=swivel)
-            say(f"incidence {k}: theta_in {theta:g} deg, phi_in {options.phi_in_deg:g} deg "
-                f"(rotation {rot:g}, swivel {swivel:g})")
-            gen = strategy.plans(inc)
-            plan = next(gen)
-            while plan is not None:
-                ex.run(plan, group_of=lambda s, g=group: g)
-                with RawRun(out_path) as run:
-                    look = quick_look(run, cal, group)
-                try:
-                    plan = gen.send(look)
-                except StopIteration:
-                    plan = None
-            if options.peak_block:
-                _measure_peak_block(ex, writer, out_path, cal, group, inc, options, say)
-
-        if options.closing_reference:
-            operator.remove_sample()
-            closing = reference_plan(caz, cel, options.rate_hz, half_width_deg=half_width, spacing_deg=0.2)
-            closing.sweeps = [dataclasses.replace(s, tag="closing:" + s.tag) for s in closing.sweeps]
-            _reference_raster(ex, writer, out_path, closing, scales, say, "closing reference")
-        executed = Plan(ex.executed, [(t, options.phi_in_deg) for t in options.theta_in_deg], strategy.name)
-        writer.set_attrs(None, plan=json.loads(executed.to_json()), plan_status="executed",
-                         rig_time_s=dev.rig_time_s())
-        set_shutter(dev, False)
-        say(f"done: {len(ex.executed)} sweeps, {dev.rig_time_s():.1f} s of rig time"
-            + (f"; {sum(ex.lost.values())} samples lost in {len(ex.lost)} sweeps (events in the raw file)"
-               if ex.lost else ""))
-    finally:
-        writer.close()
-    return str(out_path)
+            operator: Operator | None = None) -> MeasureResult:
+    """Runs a whole measurement on a connected device: its steps, in order."""
+    with Measurement(dev, out_path, options, strategy, progress, say, operator) as m:
+        m.home_axes()
+        m.dark()
+        m.reference()
+        m.insert_sample()
+        for k in range(len(m.options.theta_in_deg)):
+            m.incidence(k)
+        if m.options.closing_reference:
+            m.closing_reference()
+        return m.finish()

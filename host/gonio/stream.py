@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .od_names import TPDO_COMMUNICATION_PARAMETER_COB_ID_USED_BY_TPDO, TPDO_MAPPING_PARAMETER_HIGHEST_SUB
 from .protocol_files import EDS_PATH, STREAM_PATH
 
 # CiA 301 data types that can be mapped into the stream: code -> (bytes, signed)
@@ -80,8 +81,8 @@ class StreamLayout:
                 raise StreamLayoutError(f"mapped object 0x{index:04X}:{sub:02X} is not in {eds_path}")
             return int(eds.get(sec, "DataType"), 0)
 
-        def default(sec: str) -> int:
-            v = eds.get(sec, "DefaultValue").upper().replace(" ", "")
+        def default(index: int, sub: int) -> int:
+            v = eds.get(f"{index:04X}sub{sub:X}", "DefaultValue").upper().replace(" ", "")
             if "$NODEID" in v:
                 return int(v.replace("$NODEID", "").strip("+"), 0) + node_id
             return int(v, 0)
@@ -92,9 +93,10 @@ class StreamLayout:
             if mappings and n in mappings:
                 entries = mappings[n]
             else:
-                count = default(f"{0x1A00 + n - 1:04X}sub0")
-                entries = [default(f"{0x1A00 + n - 1:04X}sub{k:X}") for k in range(1, count + 1)]
-            cob = cob_ids[n] if cob_ids and n in cob_ids else default(f"{0x1800 + n - 1:04X}sub1")
+                mapping = TPDO_MAPPING_PARAMETER_HIGHEST_SUB.of(n)   # sub 0 the count, 1.. the entries
+                entries = [default(mapping.index, k) for k in range(1, default(*mapping) + 1)]
+            cob = (cob_ids[n] if cob_ids and n in cob_ids
+                   else default(*TPDO_COMMUNICATION_PARAMETER_COB_ID_USED_BY_TPDO.of(n)))
             if cob & 0x80000000:
                 raise StreamLayoutError(f"{tpdo} (COB-ID 0x{cob:08X}) is disabled; the stream needs it")
             fields, off = [], 0

@@ -32,7 +32,9 @@ from .beam import Beam
 from .geometry import RigGeometry
 from .lamp import SPLIT_FRACTION, Lamp, reference_share
 from .optics import Optics
+from .options import parse
 from .plant import Plant
+from .samples import get_sample
 
 BEAM_CURRENT_DENSITY_A_PER_M2 = 40.0
 SHUTTER_RAMP_US = 10_000
@@ -113,7 +115,6 @@ class PhysicalPlant(Plant):
     def remove_sample(self) -> None:
         """Empties the holder: the detector then sees the beam itself (the reference)."""
         if self._empty_optics is None:
-            from .samples import get_sample
             self._empty_optics = Optics(get_sample("empty"), self.geometry, self.beam_nominal, self.optics.scale)
         self._empty_optics.set_beam(self._beam)
         self.optics = self._empty_optics
@@ -185,3 +186,11 @@ class PhysicalPlant(Plant):
         self._t_prev, self._period = t_us, period
         self.conversions += 1
         return el.quantise(v_det), el.quantise(v_ref)
+
+
+def make_plant(sample=None, seed=0, **options) -> PhysicalPlant:
+    """The physical plant for `sample` (default: the empty holder) with the rig options
+    of options.OPTIONS; options may be strings (from a URI query).  registry.make_rig()
+    calls it with the bus's options."""
+    opts = parse({"seed": seed, **options})
+    return PhysicalPlant(get_sample(sample), **opts)

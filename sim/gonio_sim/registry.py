@@ -24,7 +24,7 @@ def make_rig(**options) -> Rig:
             raise ValueError(f"unknown gonio_sim option(s) {sorted(options)} for the test-signal rig")
         plant = TestSignalPlant()
     else:  # the physical plant; with rig options but no sample, the empty holder
-        from .samples import make_plant
+        from .physical_plant import make_plant
         plant = make_plant(sample, **options)
     return Rig(plant=plant, node_id=node_id, clock=clock)
 

@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 
+from ..od_names import (ACQUISITION_CONVERSION_PERIOD, ACQUISITION_SAMPLE_RATE, AXIS_POSITION_ACTUAL_VALUE, GAIN_MANUAL_STAGE,
+                        GAIN_MODE, INPUTS_INTERLOCK_CLOSED, SHUTTER_COMMAND, SWEEP_AXIS, SWEEP_CONTROL, SWEEP_COUNTER,
+                        SWEEP_END_POSITION, SWEEP_START_POSITION, SWEEP_VELOCITY)
 from ..stream import DecodedStream, decode
 from .device import Device, DeviceError, Emergency
 
@@ -55,26 +58,26 @@ def set_sample_rate(device: Device, rate_hz: int) -> int:
     if not 1 <= rate_hz <= limit:
         raise DeviceError(f"sample rate {rate_hz} Hz: the stream of {len(device.layout.frames)} frames per sample "
                           f"fits the 1 Mbit/s bus only up to {limit} Hz (worst-case stuffing, {BUS_SHARE:.0%} of it)")
-    if device.read(0x2100, 1) != rate_hz:
-        device.write(0x2100, 1, rate_hz)
-    return device.read(0x2100, 8)
+    if device.read(*ACQUISITION_SAMPLE_RATE) != rate_hz:
+        device.write(*ACQUISITION_SAMPLE_RATE, rate_hz)
+    return device.read(*ACQUISITION_CONVERSION_PERIOD)
 
 
 def set_gain(device: Device, stage: int | None) -> None:
     """stage None: auto-ranging; 0..7: that stage fixed."""
     if stage is None:
-        device.write(0x2120, 1, 0)
+        device.write(*GAIN_MODE, 0)
         return
     if not 0 <= stage <= 7:
         raise DeviceError(f"gain stage {stage}: expected 0..7 (1e3..1e10 V/A) or auto")
-    device.write(0x2120, 2, stage)
-    device.write(0x2120, 1, 1)
+    device.write(*GAIN_MANUAL_STAGE, stage)
+    device.write(*GAIN_MODE, 1)
 
 
 def set_shutter(device: Device, open_: bool) -> None:
-    if open_ and not device.read(0x2131, 1):
+    if open_ and not device.read(*INPUTS_INTERLOCK_CLOSED):
         raise DeviceError("the shutter cannot open: the safety interlock is open")
-    device.write(0x2130, 1, 1 if open_ else 0)
+    device.write(*SHUTTER_COMMAND, 1 if open_ else 0)
 
 
 def run_sweep(device: Device, axis: int, start: int, end: int, velocity: int, rate_hz: int,
@@ -84,11 +87,11 @@ def run_sweep(device: Device, axis: int, start: int, end: int, velocity: int, ra
         raise DeviceError(f"sweep of axis {axis}: start and end are both {start}")
     period_us = set_sample_rate(device, rate_hz)
     L = device.listener
-    positions = {n: device.read(0x6064 + 0x800 * (n - 1)) for n in (1, 2, 3, 4)}
-    s = 0x2140
-    for sub, v in ((1, axis), (2, start), (3, end), (4, velocity)):
-        device.write(s, sub, v)
-    counter = device.read(s, 7)
+    positions = {n: device.read(*AXIS_POSITION_ACTUAL_VALUE.of(n)) for n in (1, 2, 3, 4)}
+    for entry, v in ((SWEEP_AXIS, axis), (SWEEP_START_POSITION, start), (SWEEP_END_POSITION, end),
+                     (SWEEP_VELOCITY, velocity)):
+        device.write(*entry, v)
+    counter = device.read(*SWEEP_COUNTER)
     with L.cond:
         L.collecting = {c: [] for c in device.layout.cob_ids}
         first_state = len(L.sweep_states)
@@ -96,7 +99,7 @@ def run_sweep(device: Device, axis: int, start: int, end: int, velocity: int, ra
     t0 = device.rig_time_s()
     duration = abs(end - start) / velocity
     try:
-        device.write(s, 5, 1)
+        device.write(*SWEEP_CONTROL, 1)
         want = (counter + 1) & 0xFFFF
 
         def ended():

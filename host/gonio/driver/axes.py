@@ -8,49 +8,32 @@ target reached together.
 """
 from __future__ import annotations
 
-import dataclasses
 from fractions import Fraction
 
+from ..od_names import (AXIS_CONTROLWORD, AXIS_ERROR_CODE, AXIS_HOMING_METHOD, AXIS_MAX_PROFILE_VELOCITY,
+                        AXIS_MODES_OF_OPERATION, AXIS_MODES_OF_OPERATION_DISPLAY, AXIS_POSITION_ACTUAL_VALUE,
+                        AXIS_PROFILE_ACCELERATION, AXIS_PROFILE_DECELERATION, AXIS_PROFILE_VELOCITY,
+                        AXIS_SOFTWARE_POSITION_LIMIT, AXIS_STATUSWORD, AXIS_TARGET_POSITION, NumberedEntry,
+                        RPDO_COMMUNICATION_PARAMETER_COB_ID_USED_BY_RPDO, RPDO_MAPPING_PARAMETER_HIGHEST_SUB)
 from .device import Device, DeviceError
+from .kinematics import Kinematics
 
 AXIS_NAMES = {1: "sample rotation", 2: "sample swivel", 3: "detector azimuth", 4: "detector elevation"}
 MODE_PP, MODE_PV, MODE_HM = 1, 3, 6
-
-
-@dataclasses.dataclass(frozen=True)
-class Kinematics:
-    """What the planner needs to cost a motion of one axis, in degrees."""
-
-    increments_per_degree: Fraction
-    max_velocity_deg_s: float          # sweeps run up at this (0x607F)
-    acceleration_deg_s2: float
-    deceleration_deg_s2: float
-    limits_deg: tuple[float, float] | None
-    profile_velocity_deg_s: float = 0.0  # positioning moves (0x6081); 0: the maximum
-
-    def move_time_s(self, distance_deg: float, velocity_deg_s: float | None = None) -> float:
-        """Trapezoidal (or triangular) move time."""
-        d = abs(distance_deg)
-        if d == 0:
-            return 0.0
-        v = min(velocity_deg_s or self.max_velocity_deg_s, self.max_velocity_deg_s)
-        a, b = self.acceleration_deg_s2, self.deceleration_deg_s2
-        d_ramps = v * v / (2 * a) + v * v / (2 * b)
-        if d >= d_ramps:
-            return v / a + v / b + (d - d_ramps) / v
-        vp = (2 * d * a * b / (a + b)) ** 0.5
-        return vp / a + vp / b
 
 
 class Axis:
     def __init__(self, device: Device, n: int):
         self.dev, self.n = device, n
         self.name = AXIS_NAMES[n]
-        self.base = 0x800 * (n - 1)
         self.scale = device.scales[n]
 
-    def obj(self, local: int) -> int:
-        return local + self.base
+    # -- this axis's entries of the per-axis objects (AXIS_* of od_names) ----------------
+    def read(self, e: NumberedEntry):
+        return self.dev.read(*e.of(self.n))
+
+    def write(self, e: NumberedEntry, value) -> None:
+        self.dev.write(*e.of(self.n), value)
 
     # -- units ---------------------------------------------------------------------------
     def to_increments(self, deg: float) -> int:
@@ -60,18 +43,19 @@ class Axis:
         return float(inc) / float(self.scale)
 
     def kinematics(self) -> Kinematics:
-        r = self.dev.read
-        lo, hi = r(self.obj(0x607D), 1), r(self.obj(0x607D), 2)
+        r = self.read
+        lo, hi = (r(e) for e in AXIS_SOFTWARE_POSITION_LIMIT)
         f = float(self.scale)
-        return Kinematics(self.scale, r(self.obj(0x607F)) / f, r(self.obj(0x6083)) / f, r(self.obj(0x6084)) / f,
-                          (lo / f, hi / f) if lo < hi else None, min(r(self.obj(0x6081)), r(self.obj(0x607F))) / f)
+        return Kinematics(self.scale, r(AXIS_MAX_PROFILE_VELOCITY) / f, r(AXIS_PROFILE_ACCELERATION) / f,
+                          r(AXIS_PROFILE_DECELERATION) / f, (lo / f, hi / f) if lo < hi else None,
+                          min(r(AXIS_PROFILE_VELOCITY), r(AXIS_MAX_PROFILE_VELOCITY)) / f)
 
     # -- state ----------------------------------------------------------------------------
     def statusword(self) -> int:
-        return self.dev.read(self.obj(0x6041))
+        return self.read(AXIS_STATUSWORD)
 
     def position(self) -> int:
-        return self.dev.read(self.obj(0x6064))
+        return self.read(AXIS_POSITION_ACTUAL_VALUE)
 
     def position_deg(self) -> float:
         return self.to_degrees(self.position())
@@ -97,34 +81,34 @@ class Axis:
     def enable(self) -> None:
         sw = self.statusword()
         if sw & 0x4F == 0x08:
-            raise DeviceError(f"axis {self.n} ({self.name}) is in FAULT (error 0x{self.dev.read(self.obj(0x603F)):04X}); "
+            raise DeviceError(f"axis {self.n} ({self.name}) is in FAULT (error 0x{self.read(AXIS_ERROR_CODE):04X}); "
                               f"reset the fault first")
         if sw & 0x6F == 0x27:
             return
         for cw in (0x06, 0x07, 0x0F):  # shutdown, switch on, enable operation
-            self.dev.write(self.obj(0x6040), 0, cw)
+            self.write(AXIS_CONTROLWORD, cw)
         sw = self.statusword()
         if sw & 0x6F != 0x27:
             raise DeviceError(f"axis {self.n} ({self.name}) did not reach OPERATION ENABLED (statusword 0x{sw:04X})")
 
     def fault_reset(self) -> None:
-        self.dev.write(self.obj(0x6040), 0, 0x00)
-        self.dev.write(self.obj(0x6040), 0, 0x80)
+        self.write(AXIS_CONTROLWORD, 0x00)
+        self.write(AXIS_CONTROLWORD, 0x80)
         if self.statusword() & 0x4F == 0x08:
             raise DeviceError(f"axis {self.n} ({self.name}) stays in FAULT after a fault reset")
 
     def set_mode(self, mode: int) -> None:
-        if self.dev.read(self.obj(0x6061)) != mode:
-            self.dev.write(self.obj(0x6060), 0, mode)
+        if self.read(AXIS_MODES_OF_OPERATION_DISPLAY) != mode:
+            self.write(AXIS_MODES_OF_OPERATION, mode)
 
     def home(self, method: int | None = None, timeout_s: float = 120.0) -> int:
         """Homes the axis (method from 0x6098 unless given); returns the position after it."""
         if method is not None:
-            self.dev.write(self.obj(0x6098), 0, method)
+            self.write(AXIS_HOMING_METHOD, method)
         self.set_mode(MODE_HM)
-        self.dev.write(self.obj(0x6040), 0, 0x0F)
+        self.write(AXIS_CONTROLWORD, 0x0F)
         start = self._history_len()
-        self.dev.write(self.obj(0x6040), 0, 0x1F)
+        self.write(AXIS_CONTROLWORD, 0x1F)
         sw = self._wait_sw(start, 0x3400, 0x1400, timeout_s, "homing attained")
         self.set_mode(MODE_PP)
         if not sw & 0x1000:
@@ -134,13 +118,13 @@ class Axis:
     def move_to(self, target: int, timeout_s: float = 120.0) -> int:
         """Profile-position move to `target` increments; returns the position actual."""
         self.set_mode(MODE_PP)
-        self.dev.write(self.obj(0x607A), 0, int(target))
-        self.dev.write(self.obj(0x6040), 0, 0x0F)
+        self.write(AXIS_TARGET_POSITION, int(target))
+        self.write(AXIS_CONTROLWORD, 0x0F)
         start = self._history_len()
-        self.dev.write(self.obj(0x6040), 0, 0x1F)
+        self.write(AXIS_CONTROLWORD, 0x1F)
         self._wait_sw(start, 0x1400, 0x1400, timeout_s, f"the end of the move to {target}")
         pos = self.position()
-        lo, hi = self.dev.read(self.obj(0x607D), 1), self.dev.read(self.obj(0x607D), 2)
+        lo, hi = (self.read(e) for e in AXIS_SOFTWARE_POSITION_LIMIT)
         if pos != target and not (lo < hi and not lo <= target <= hi):
             raise DeviceError(f"axis {self.n} ({self.name}) stopped at {pos}, not at its target {target} "
                               f"(statusword 0x{self.statusword():04X})")
@@ -159,14 +143,16 @@ def map_controlword_rpdo(device: Device) -> int:
     instant, with the rig at rest: on the simulated rig, whose clock runs free while an
     axis moves, a second start sent by SDO would land wherever the simulation had got to
     (docs/simulator.md 7), and a run would not repeat bit for bit."""
-    n = CONTROLWORD_RPDO - 1
-    cob = 0x200 + 0x100 * n + device.node_id
-    device.write(0x1400 + n, 1, 0x80000000 | cob)        # invalid while the mapping changes
-    device.write(0x1600 + n, 0, 0)
-    for k in range(4):
-        device.write(0x1600 + n, k + 1, ((0x6040 + 0x800 * k) << 16) | 16)
-    device.write(0x1600 + n, 0, 4)
-    device.write(0x1400 + n, 1, cob)
+    cob = 0x200 + 0x100 * (CONTROLWORD_RPDO - 1) + device.node_id
+    cob_entry = RPDO_COMMUNICATION_PARAMETER_COB_ID_USED_BY_RPDO.of(CONTROLWORD_RPDO)
+    mapping = RPDO_MAPPING_PARAMETER_HIGHEST_SUB.of(CONTROLWORD_RPDO)   # sub 0 the count, 1.. the entries
+    device.write(*cob_entry, 0x80000000 | cob)        # invalid while the mapping changes
+    device.write(*mapping, 0)
+    for n in (1, 2, 3, 4):
+        cw = AXIS_CONTROLWORD.of(n)
+        device.write(mapping.index, n, (cw.index << 16) | (cw.sub << 8) | 16)
+    device.write(*mapping, 4)
+    device.write(*cob_entry, cob)
     return cob
 
 
@@ -186,9 +172,9 @@ def move_together(targets: dict[Axis, int], timeout_s: float = 120.0, rpdo_cob: 
     dev = next(iter(moving)).dev
     for a, t in moving.items():
         a.set_mode(MODE_PP)
-        dev.write(a.obj(0x607A), 0, t)
-        dev.write(a.obj(0x6040), 0, 0x0F)
-    words = [dev.read(0x6040 + 0x800 * k) for k in range(4)]
+        a.write(AXIS_TARGET_POSITION, t)
+        a.write(AXIS_CONTROLWORD, 0x0F)
+    words = [dev.read(*AXIS_CONTROLWORD.of(n)) for n in (1, 2, 3, 4)]
     for a in moving:
         words[a.n - 1] = 0x1F
     start = next(iter(moving))._history_len()
@@ -199,12 +185,6 @@ def move_together(targets: dict[Axis, int], timeout_s: float = 120.0, rpdo_cob: 
         if pos != t:
             raise DeviceError(f"axis {a.n} ({a.name}) stopped at {pos}, not at its target {t} "
                               f"(statusword 0x{a.statusword():04X})")
-
-
-def run_up_increments(velocity: int, acceleration: int) -> int:
-    """The firmware's run-up distance in increments (motion/sweep.c run_up): v^2/(2a),
-    5 ms at speed and 16 increments, in its integer arithmetic."""
-    return (velocity * velocity) // (2 * acceleration) + velocity // 200 + 16
 
 
 def all_axes(device: Device) -> dict[int, Axis]:

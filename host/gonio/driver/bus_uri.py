@@ -91,3 +91,14 @@ def resolve_bus(cli_uri: str | None = None) -> BusSpec:
             if "bus" in cfg:
                 return parse_bus_uri(str(cfg["bus"]), str(p))
     return parse_bus_uri("sim", "default")
+
+
+def with_simulator_options(spec: BusSpec, options: dict) -> BusSpec:
+    """The simulated bus `spec` with `options` (sample, seed, ...) added to its query;
+    options that are None are left out.  A bus that is not the simulator is returned as
+    it is: the options describe the simulated rig only."""
+    given = {k: v for k, v in options.items() if v is not None}
+    if not spec.simulated or not given:
+        return spec
+    uri = spec.uri + ("&" if "?" in spec.uri else "?") + "&".join(f"{k}={v}" for k, v in given.items())
+    return parse_bus_uri(uri, spec.source)

@@ -22,6 +22,12 @@ from fractions import Fraction
 import can
 import canopen
 
+from ..od_names import (AXIS_SCALE_DEGREES, AXIS_SCALE_INCREMENTS, CONSUMER_HEARTBEAT_TIME, DEVICE_INFO_DICTIONARY_VERSION,
+                        DEVICE_TYPE, DICTIONARY_DIGEST, EMERGENCY_CODES, GAIN_SETTLING_TIME, GAIN_TIME_CONSTANT,
+                        IDENTITY_OBJECT_PRODUCT_CODE, IDENTITY_OBJECT_REVISION_NUMBER, IDENTITY_OBJECT_SERIAL_NUMBER,
+                        IDENTITY_OBJECT_VENDOR_ID, MANUFACTURER_DEVICE_NAME, MANUFACTURER_HARDWARE_VERSION,
+                        MANUFACTURER_SOFTWARE_VERSION, PRODUCER_HEARTBEAT_TIME, STORE_EDS,
+                        TPDO_COMMUNICATION_PARAMETER_COB_ID_USED_BY_TPDO)
 from ..protocol_files import EDS_PATH
 from ..stream import StreamLayout
 from .bus_uri import BusSpec
@@ -29,14 +35,7 @@ from .bus_uri import BusSpec
 NODE_ID = 0x10
 HOST_ID = 0x01
 
-# EMCY codes (docs/protocol.md)
-EMCY_NAMES = {0x0000: "error reset", 0x8110: "CAN receive overrun", 0x8120: "CAN error passive",
-              0x8130: "host heartbeat lost", 0x8140: "recovered from bus-off", 0x8210: "RPDO too short",
-              0x9000: "safety interlock open", 0xFF30: "samples lost (FIFO full)"}
-for _n in range(4):
-    EMCY_NAMES[0xFF10 + _n] = f"limit switch of axis {_n + 1}"
-    EMCY_NAMES[0xFF20 + _n] = f"homing of axis {_n + 1} failed"
-FATAL_EMCY = {0x8130, 0x9000} | {0xFF10 + n for n in range(4)} | {0xFF20 + n for n in range(4)}
+STATUSWORD_TPDO = 3   # TPDO 3 carries the four statuswords, sent on change once the host enables it
 
 # Settling after a gain switch: the amplifier output is continuous across a switch and
 # approaches the new stage's value with that stage's time constant, so the residual is
@@ -73,8 +72,16 @@ class Emergency:
     info: bytes
     timestamp: float
 
+    @property
+    def fatal(self) -> bool:
+        """The run cannot go on from it (protocol/emcy.toml); a code the table lacks is not."""
+        known = EMERGENCY_CODES.get(self.code)
+        return known is not None and known.fatal
+
     def describe(self) -> str:
-        return f"EMCY 0x{self.code:04X} ({EMCY_NAMES.get(self.code, 'unknown')}), error register 0x{self.register:02X}"
+        known = EMERGENCY_CODES.get(self.code)
+        return (f"EMCY 0x{self.code:04X} ({known.summary if known else 'unknown'}), "
+                f"error register 0x{self.register:02X}")
 
 
 class RigListener(can.Listener):
@@ -225,7 +232,8 @@ class Device:
             self.node.sdo.RESPONSE_TIMEOUT = SIMULATED_SDO_TIMEOUT_S
         self._wait_alive()
         self.identity = self._check_identity()
-        self.scales = {n: Fraction(self.read(0x2010 + n - 1, 1), self.read(0x2010 + n - 1, 2)) for n in (1, 2, 3, 4)}
+        self.scales = {n: Fraction(self.read(*AXIS_SCALE_INCREMENTS.of(n)), self.read(*AXIS_SCALE_DEGREES.of(n)))
+                       for n in (1, 2, 3, 4)}
         if start:
             self.start()
         return self.identity
@@ -236,15 +244,18 @@ class Device:
             self.listener.wait(lambda: self.listener.last_heartbeat, 1.6, "the node's boot-up or heartbeat")
         except DeviceError:
             try:  # heartbeat may be disabled: an SDO answer proves the node is there
-                self.node.sdo.upload(0x1000, 0)
+                self.node.sdo.upload(*DEVICE_TYPE)
             except canopen.SdoCommunicationError as e:
                 raise DeviceError(f"no CANopen node 0x{self.node_id:02X} answers on {self.spec.describe()}") from e
 
     def _check_identity(self) -> Identity:
         r = self.read_bytes
-        ident = Identity(r(0x1008, 0).decode(errors="replace"), r(0x100A, 0).decode(errors="replace"),
-                         r(0x1009, 0).decode(errors="replace"), self.read(0x1018, 1), self.read(0x1018, 2),
-                         self.read(0x1018, 3), self.read(0x1018, 4), self.read(0x2000, 1), r(0x2001, 0))
+        ident = Identity(r(*MANUFACTURER_DEVICE_NAME).decode(errors="replace"),
+                         r(*MANUFACTURER_SOFTWARE_VERSION).decode(errors="replace"),
+                         r(*MANUFACTURER_HARDWARE_VERSION).decode(errors="replace"), self.read(*IDENTITY_OBJECT_VENDOR_ID),
+                         self.read(*IDENTITY_OBJECT_PRODUCT_CODE), self.read(*IDENTITY_OBJECT_REVISION_NUMBER),
+                         self.read(*IDENTITY_OBJECT_SERIAL_NUMBER), self.read(*DEVICE_INFO_DICTIONARY_VERSION),
+                         r(*DICTIONARY_DIGEST))
         eds = self.eds_path.read_bytes()
         local_digest, local_version = hashlib.sha256(eds).digest(), _eds_version(self.eds_path)
         info = self.node.object_dictionary.device_information
@@ -254,7 +265,7 @@ class Device:
         if ident.dictionary_digest != local_digest:
             diffs = []
             try:
-                with self.node.sdo.open(0x1021, 0, "rb", block_transfer=True) as f:
+                with self.node.sdo.open(*STORE_EDS, "rb", block_transfer=True) as f:
                     diffs = dictionary_differences(eds, zlib.decompress(f.read()))
             except (canopen.SdoAbortedError, canopen.SdoCommunicationError, zlib.error):
                 pass
@@ -269,10 +280,11 @@ class Device:
         """Host heartbeat, device consumer, statusword PDO, NMT start; from here on every
         wait on the device watches its heartbeat and boot-ups (check_health)."""
         self._hb_task = self.network.send_periodic(0x700 + self.host_id, [0x05], self.heartbeat_s)
-        self.write(0x1016, 1, (self.host_id << 16) | round(self.consumer_timeout_s * 1000))
-        self.write(0x1802, 1, 0x380 + self.node_id)   # statuswords on change (disabled by default)
+        self.write(*CONSUMER_HEARTBEAT_TIME[0], (self.host_id << 16) | round(self.consumer_timeout_s * 1000))
+        # statuswords on change (disabled by default)
+        self.write(*TPDO_COMMUNICATION_PARAMETER_COB_ID_USED_BY_TPDO.of(STATUSWORD_TPDO), 0x380 + self.node_id)
         self.configure_settling()
-        self.producer_heartbeat_s = self.read(0x1017, 0) / 1000.0
+        self.producer_heartbeat_s = self.read(*PRODUCER_HEARTBEAT_TIME) / 1000.0
         with self.listener.cond:
             self._boot_ups_before = len(self.listener.boot_ups)
             self._watch_from = self._heartbeat_clock()
@@ -322,7 +334,7 @@ class Device:
                                   f"its axes lost their position: home them again (a new run) before measuring")
             if first_emergency is not None:
                 for e in L.emergencies[first_emergency:]:
-                    if e.code in FATAL_EMCY:
+                    if e.fatal:
                         raise DeviceError(f"the controller reported {e.describe()}{during}")
             age = self.heartbeat_age_s()
             if age is not None and age[0] > HEARTBEAT_MARGIN * age[1]:
@@ -336,17 +348,17 @@ class Device:
         self.check_health(what, first_emergency)
 
     def configure_settling(self, residual: float = SETTLING_RESIDUAL) -> list[int]:
-        """Sets each stage's settling time (0x2123) long enough for the switching transient
+        """Sets each stage's settling time (GAIN_SETTLING_TIME) long enough for the switching transient
         to fall below `residual` of the value (never shorter than the device's setting);
         returns the settling times in us."""
         out = []
         for k in range(8):
-            tau_us = float(self.read(0x2122, k + 1)) * TAU_TOLERANCE
+            tau_us = float(self.read(*GAIN_TIME_CONSTANT[k])) * TAU_TOLERANCE
             factor = 1.0 if k == 7 else 99.0   # the top stage is only entered from below in gain
             need = math.ceil(tau_us * math.log(factor / residual))
-            have = int(self.read(0x2123, k + 1))
+            have = int(self.read(*GAIN_SETTLING_TIME[k]))
             if need > have:
-                self.write(0x2123, k + 1, need)
+                self.write(*GAIN_SETTLING_TIME[k], need)
             out.append(max(need, have))
         return out
 
@@ -359,7 +371,7 @@ class Device:
             if self._hb_task is not None:
                 self._hb_task.stop()
             try:
-                self.write(0x1016, 1, 0)  # the host leaves: no heartbeat to expect
+                self.write(*CONSUMER_HEARTBEAT_TIME[0], 0)  # the host leaves: no heartbeat to expect
                 self.node.nmt.state = "PRE-OPERATIONAL"
             except (canopen.SdoCommunicationError, canopen.SdoAbortedError, DeviceError):
                 pass
@@ -413,7 +425,7 @@ class Device:
         with self.listener.cond:
             new = list(self.listener.emergencies[since:])
         for e in new:
-            if e.code in FATAL_EMCY:
+            if e.fatal:
                 raise DeviceError(f"the controller reported {e.describe()}")
         if self.listener.health is not None:   # a restart or a silent device is as fatal
             self.check_health()

@@ -1,3 +1,3 @@
 """Runs plans on the controller and streams the samples into the raw file."""
 
-from .executor import Executor  # noqa: F401
+from .executor import ExecutedSweep, Executor  # noqa: F401

@@ -1,15 +1,35 @@
 """The executor: runs the sweeps of a plan on the device, one by one, storing each in
 the raw file as soon as it completes, with a progress bar whose ETA is the plan's
-rig-time cost.  It never plans: strategies hand it plans (gonio.scan)."""
+rig-time cost.  It never plans: strategies hand it plans (gonio.scan).  It returns
+what it measured, so that the procedure need not read the file back."""
 from __future__ import annotations
 
+import dataclasses
 import time
 
-from ..driver.acquisition import run_sweep, set_gain, set_shutter
-from ..driver.axes import all_axes, map_controlword_rpdo, move_together, run_up_increments
+from ..driver.acquisition import SweepResult, run_sweep, set_gain, set_shutter
+from ..driver.axes import all_axes, map_controlword_rpdo, move_together
 from ..driver.device import Device, DeviceError
+from ..driver.kinematics import run_up_increments
+from ..od_names import AXIS_PROFILE_ACCELERATION
 from ..scan.plan import Plan, Sweep, estimate_cost, validate
-from ..storage.raw import RawWriter
+from ..storage.raw import RawWriter, SweepRecord
+
+
+@dataclasses.dataclass(frozen=True)
+class ExecutedSweep:
+    """One sweep as run: the raw-file group it went into (dark, reference, calibration,
+    incidence_KK), the sweep as planned, what the device returned, and the sweep group
+    as stored, which the readers of reduce/ take as they take the file's."""
+    group: str
+    sweep: Sweep
+    result: SweepResult
+    record: SweepRecord
+
+    @property
+    def name(self) -> str:
+        """Its path in the raw file, e.g. /incidence_00/sweep_0003."""
+        return self.record.name
 
 
 class Executor:
@@ -17,7 +37,7 @@ class Executor:
         self.dev, self.writer = device, writer
         self.axes = all_axes(device)
         self.kinematics = {n: a.kinematics() for n, a in self.axes.items()}
-        self._acceleration = {n: device.read(a.obj(0x6083)) for n, a in self.axes.items()}
+        self._acceleration = {n: a.read(AXIS_PROFILE_ACCELERATION) for n, a in self.axes.items()}
         self._rpdo = map_controlword_rpdo(device)
         self.progress = progress   # a rich Progress (or None for silence)
         self.executed: list[Sweep] = []
@@ -42,15 +62,16 @@ class Executor:
         targets[self.axes[s.axis]] = start - direction * run_up_increments(velocity, self._acceleration[s.axis])
         move_together(targets, rpdo_cob=self._rpdo)
 
-    def run(self, plan: Plan, group_of=lambda s: s.kind) -> list[str]:
-        """Runs every sweep; returns the raw-file groups written, in order."""
+    def run(self, plan: Plan, group_of=lambda s: s.kind) -> list[ExecutedSweep]:
+        """Runs every sweep, each into the raw-file group group_of(sweep); returns them as
+        executed, in order."""
         validate(plan, self.kinematics)
         cost = estimate_cost(plan, self.kinematics, self.positions_deg())
         task = None
         if self.progress is not None:
             task = self.progress.add_task(f"{plan.strategy or 'plan'}: {len(plan.sweeps)} sweeps",
                                           total=max(cost.total_s, 1e-9))
-        written = []
+        done = []
         for i, s in enumerate(plan.sweeps):
             a = self.axes[s.axis]
             start, end = a.to_increments(s.start_deg), a.to_increments(s.end_deg)
@@ -63,7 +84,7 @@ class Executor:
                 self.writer.add_event({"sweep": i, "error": str(e), "rig_time_s": self.dev.rig_time_s()})
                 raise
             group = group_of(s)
-            written.append(self.writer.add_sweep(group, s.to_dict(), result))
+            done.append(ExecutedSweep(group, s, result, self.writer.add_sweep(group, s.to_dict(), result)))
             for e in result.emergencies:
                 self.writer.add_event({"sweep": i, "emcy": e.describe(), "rig_time_s": e.timestamp})
             if result.missing:
@@ -73,4 +94,4 @@ class Executor:
                 self.progress.update(task, advance=cost.per_sweep_s[i],
                                      description=f"{plan.strategy or 'plan'}: sweep {i + 1}/{len(plan.sweeps)} "
                                                  f"({time.monotonic() - t0:.2f} s wall)")
-        return written
+        return done

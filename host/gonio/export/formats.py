@@ -17,9 +17,10 @@ import pathlib
 
 import numpy as np
 
+from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.adaptive import (TENSOR_TREE_MAX_DEPTH, achieved_error, adapt, error_curve, tensor_tree_depth,
                                tensor_tree_depth_needed)
-from ..models.directions import forward_direction, unit_vectors_deg
+from ..models.directions import forward_direction
 from ..models.two_stage import TwoStageModel
 
 FORMATS = ("radiance-cal", "klems-xml", "tensor-tree", "pabopto", "csv", "directions")
@@ -75,7 +76,7 @@ def write_export(fmt: str, out, *, model=None, run=None, **options) -> dict:
     phi_in = float(options.get("phi_in_deg", 0.0))
     side = options.get("side", "transmission")
     tolerance = float(options.get("tolerance", 0.02))
-    x_in = unit_vectors_deg(theta_in, phi_in)
+    x_in = unit_vectors_from_angles_deg(theta_in, phi_in)
     func = lambda d: np.maximum(two.brtf(x_in, d), 0.0)
     disc = adapt(func, side, tolerance, peak_directions=forward_direction(x_in, side),
                  max_level=int(options.get("max_level", 9)))

@@ -124,6 +124,13 @@ class _Parsed:
     value: np.ndarray
     skipped: int
 
+    @property
+    def incidence(self) -> tuple[float, float]:
+        """(theta_in, phi_in) in our frame, rounded so that the files of one incidence
+        (its transmission and its reflection) fall together; phi_in 0 at normal incidence."""
+        shift = 90.0 - self.up_phi
+        return (round(self.theta_in, 6), round((self.phi_in + shift) % 360.0, 6) if self.theta_in > 0 else 0.0)
+
 
 def parse_pabopto(path) -> _Parsed:
     """Read one pab-opto file strictly; raises PabOptoFormatError on anything malformed."""
@@ -214,6 +221,15 @@ def parse_pabopto(path) -> _Parsed:
                    skipped=skipped)
 
 
+def files_by_incidence(paths) -> dict[tuple[float, float], list[pathlib.Path]]:
+    """Which of the pab-opto files make which incidence (theta_in, phi_in) of read_pabopto's
+    run."""
+    out: dict[tuple[float, float], list[pathlib.Path]] = {}
+    for path in paths:
+        out.setdefault(parse_pabopto(path).incidence, []).append(pathlib.Path(path))
+    return out
+
+
 def read_pabopto(paths, *, sigma_relative: float = 0.03, sigma_floor: float = 1e-4,
                  sample_name: str | None = None) -> ReducedRun:
     """Import pab-opto files into a ReducedRun; files of the same incidence (a transmission
@@ -227,9 +243,7 @@ def read_pabopto(paths, *, sigma_relative: float = 0.03, sigma_floor: float = 1e
     parsed = [parse_pabopto(p) for p in paths]
     groups: dict[tuple[float, float], list[_Parsed]] = {}
     for p in parsed:
-        shift = 90.0 - p.up_phi
-        key = (round(p.theta_in, 6), round((p.phi_in + shift) % 360.0, 6) if p.theta_in > 0 else 0.0)
-        groups.setdefault(key, []).append(p)
+        groups.setdefault(p.incidence, []).append(p)
     incidences, warnings = [], []
     for (t_in, p_in), members in sorted(groups.items()):
         theta = np.concatenate([m.theta for m in members])

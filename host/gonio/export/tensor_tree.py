@@ -16,8 +16,9 @@ import tempfile
 
 import numpy as np
 
+from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.adaptive import TENSOR_TREE_MAX_DEPTH, adapt, tensor_tree_depth, tensor_tree_depth_needed
-from ..models.directions import forward_direction, unit_vectors_deg
+from ..models.directions import forward_direction
 from ..models.two_stage import TwoStageModel
 from .radiance_cal import write_radiance_cal
 from .radiance_tools import RadianceToolError, run_tool
@@ -42,7 +43,7 @@ def depth_for(model: TwoStageModel, tolerance: float = 0.02, theta_in_deg=None, 
                                                                   model.theta_in_range_deg[1]})
     depths, notes = [], []
     for t in thetas:
-        x_in = unit_vectors_deg(float(t), 0.0)
+        x_in = unit_vectors_from_angles_deg(float(t), 0.0)
         side = "transmission" if model.transmission is not None else "reflection"
         disc = adapt(lambda d: np.maximum(model.brtf(x_in, d), 0.0), side, tolerance,
                      peak_directions=forward_direction(x_in, side), max_level=8)

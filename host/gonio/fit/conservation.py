@@ -25,7 +25,7 @@ import dataclasses
 
 import numpy as np
 
-from ..models.directions import unit_vectors_deg
+from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.quadrature import integrate_projected, model_hemispherical
 from ..models.two_stage import TwoStageModel
 
@@ -68,7 +68,7 @@ def hemispherical(model: TwoStageModel, side: str, theta_in_deg: float, phi_in_d
     # for front incidence the two-stage model on this side is its per-incidence model
     # with the parameters at theta_in (held in range, clipped to bounds)
     params = part.params_at(theta_in_deg, model.theta_in_range_deg)
-    return model_hemispherical(part.model, params, unit_vectors_deg(theta_in_deg, phi_in_deg), **kw)
+    return model_hemispherical(part.model, params, unit_vectors_from_angles_deg(theta_in_deg, phi_in_deg), **kw)
 
 
 def check_energy(model: TwoStageModel, theta_in_deg=None, limit: float = 1.0) -> CheckReport:
@@ -91,7 +91,7 @@ def check_energy(model: TwoStageModel, theta_in_deg=None, limit: float = 1.0) ->
 
 def abbe_gain(model: TwoStageModel, side: str, theta_out_deg: float, phi_out_deg: float = 0.0, **kw) -> tuple[float, float]:
     """G(x_out) of the module docstring and its quadrature error estimate."""
-    x_out = unit_vectors_deg(theta_out_deg, phi_out_deg)
+    x_out = unit_vectors_from_angles_deg(theta_out_deg, phi_out_deg)
     if (side == "transmission") != (x_out[2] < 0):
         raise ValueError(f"theta_out = {theta_out_deg} deg is not on the {side} side")
     # the incident direction whose forward (or mirror) direction is x_out
@@ -128,9 +128,9 @@ def check_negativity(model: TwoStageModel, theta_in_step_deg: float = 5.0, theta
     dphi = np.arange(0.0, 180.0 + 1e-9, dphi_step_deg)
     rows, violations = [], []
     T, P = np.meshgrid(t_out, dphi, indexing="ij")
-    x_out = unit_vectors_deg(T.ravel(), P.ravel())
+    x_out = unit_vectors_from_angles_deg(T.ravel(), P.ravel())
     for t in t_in:
-        v = model.brtf(unit_vectors_deg(t, 0.0), x_out)
+        v = model.brtf(unit_vectors_from_angles_deg(t, 0.0), x_out)
         k = int(np.argmin(v))
         rows.append({"theta_in_deg": float(t), "theta_out_deg": float(T.ravel()[k]),
                      "dphi_deg": float(P.ravel()[k]), "brtf": float(v[k])})

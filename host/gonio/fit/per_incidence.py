@@ -49,8 +49,9 @@ from scipy.stats import chi2 as chi2_dist
 
 from gonio.reduced import IncidenceBRTF
 
+from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.base import Model
-from ..models.directions import side_frame, unit_vectors_deg
+from ..models.directions import side_frame
 from ..models.quadrature import model_hemispherical
 from ..models.registry import make_model
 
@@ -115,7 +116,7 @@ class IncidenceFit:
 
     def hemispherical(self, **kwargs) -> tuple[float, float]:
         """tau_dh (or rho_dh) of the fitted model and the quadrature error estimate."""
-        x_in = unit_vectors_deg(self.theta_in_deg, self.phi_in_deg)
+        x_in = unit_vectors_from_angles_deg(self.theta_in_deg, self.phi_in_deg)
         return model_hemispherical(self.model, self.params, x_in, **kwargs)
 
     def to_dict(self, include_residuals: bool = False) -> dict:
@@ -230,8 +231,8 @@ def fit_incidence(inc: IncidenceBRTF, model: Model | str, *, side: str | None = 
         raise ValueError(f"incidence theta_in={inc.theta_in_deg:g} deg, {side}: {idx.size} points for "
                          f"{n_free} free parameters of {model.spec}; need at least {n_free + 1}")
 
-    x_in = unit_vectors_deg(inc.theta_in_deg, inc.phi_in_deg)
-    x_out = unit_vectors_deg(inc.theta_out_deg[idx], inc.phi_out_deg[idx])
+    x_in = unit_vectors_from_angles_deg(inc.theta_in_deg, inc.phi_in_deg)
+    x_out = unit_vectors_from_angles_deg(inc.theta_out_deg[idx], inc.phi_out_deg[idx])
     frame = side_frame(x_in, x_out, side)
     f, s = inc.brtf[idx], inc.sigma[idx]
 

@@ -38,7 +38,7 @@ import numpy as np
 import gonio
 from gonio.reduced import IncidenceBRTF, ReducedRun
 
-from ..models.directions import unit_vectors_deg
+from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.registry import make_model
 from ..models.two_stage import FORMAT as MODEL_FORMAT
 from ..models.two_stage import TwoStageModel
@@ -72,6 +72,14 @@ class RunFit:
     summary: list[dict]
     settings: dict
     warnings: list[str] = dataclasses.field(default_factory=list)
+
+    @classmethod
+    def read(cls, path, sample_name: str) -> "RunFit":
+        """The two-stage model and the per-incidence fits of a fit.json (read_fit_json),
+        enough to draw them with the run they were fitted to; what only the fitting itself
+        knows (failures, checks, summary, settings) stays empty."""
+        model, fits, _ = read_fit_json(path)
+        return cls(sample_name, fits, [], model, {}, [], {})
 
     def fits_for(self, side: str) -> list[IncidenceFit]:
         return [f for f in self.fits if f.side == side]
@@ -125,8 +133,8 @@ def model_chi2(model: TwoStageModel, inc: IncidenceBRTF, sides) -> tuple[float, 
         idx = side_points(inc, side)
         if idx.size == 0:
             continue
-        pred = model.brtf(unit_vectors_deg(inc.theta_in_deg, inc.phi_in_deg),
-                          unit_vectors_deg(inc.theta_out_deg[idx], inc.phi_out_deg[idx]))
+        pred = model.brtf(unit_vectors_from_angles_deg(inc.theta_in_deg, inc.phi_in_deg),
+                          unit_vectors_from_angles_deg(inc.theta_out_deg[idx], inc.phi_out_deg[idx]))
         chi2 += float(np.sum(((pred - inc.brtf[idx]) / inc.sigma[idx]) ** 2))
         n += idx.size
     return chi2, n

@@ -16,7 +16,7 @@ import numpy as np
 
 from gonio.reduced import IncidenceBRTF, ReducedRun
 
-from ..models.directions import angles_deg, unit_vectors_deg
+from ..geometry.directions import angles_deg_from_unit_vectors, unit_vectors_from_angles_deg
 
 
 def sweep_directions(theta_in_deg: float, phi_in_deg: float = 0.0, *, azimuth_step_deg: float = 5.0,
@@ -44,7 +44,7 @@ def sweep_directions(theta_in_deg: float, phi_in_deg: float = 0.0, *, azimuth_st
     rot = np.radians(phi_in_deg - 180.0)
     c, sn = np.cos(rot), np.sin(rot)
     v = np.stack([c * v[:, 0] - sn * v[:, 1], sn * v[:, 0] + c * v[:, 1], v[:, 2]], axis=-1)
-    theta, phi = angles_deg(v)
+    theta, phi = angles_deg_from_unit_vectors(v)
     return theta, phi
 
 
@@ -53,8 +53,8 @@ def synthetic_incidence(brtf_of, theta_in_deg: float, phi_in_deg: float = 0.0, *
     """An IncidenceBRTF from brtf_of(x_in (3,), x_out (N, 3)) plus Gaussian noise."""
     rng = np.random.default_rng(rng)
     theta, phi = sweep_directions(theta_in_deg, phi_in_deg, rng=rng, **sweep)
-    x_in = unit_vectors_deg(theta_in_deg, phi_in_deg)
-    truth = np.asarray(brtf_of(x_in, unit_vectors_deg(theta, phi)), dtype=float)
+    x_in = unit_vectors_from_angles_deg(theta_in_deg, phi_in_deg)
+    truth = np.asarray(brtf_of(x_in, unit_vectors_from_angles_deg(theta, phi)), dtype=float)
     sigma = np.sqrt(sigma_abs ** 2 + (sigma_rel * truth) ** 2)
     data = truth + sigma * rng.standard_normal(truth.size)
     return IncidenceBRTF(theta_in_deg=float(theta_in_deg), phi_in_deg=float(phi_in_deg), theta_out_deg=theta,

@@ -8,10 +8,9 @@ from the front); axis 3 (azimuth alpha) turns the detector arm about +Z_lab from
 toward +Y_lab, axis 4 (elevation eps) lifts it: d = (cos e cos a, cos e sin a, sin e).
 
 Directions point away from the sample: x_in toward the source (+X_lab), x_out toward
-the detector.  theta from the sample's +z in [0, 180] deg, phi counter-clockwise from +x
-seen from the front.  Consequences: sigma sets theta_in = |sigma|; for sigma > 0 the
-source lies at phi_in = 180 - rho; the straight-through direction of any incidence is
--x_in, reached at alpha = 180, eps = 0.
+the detector (theta, phi <-> vectors: directions.py).  Consequences: sigma sets
+theta_in = |sigma|; for sigma > 0 the source lies at phi_in = 180 - rho; the
+straight-through direction of any incidence is -x_in, reached at alpha = 180, eps = 0.
 """
 from __future__ import annotations
 
@@ -42,19 +41,6 @@ def sample_orientation(rotation_deg, swivel_deg) -> np.ndarray:
     """(..., 3, 3): columns are the sample's x, y, z in lab coordinates."""
     rho, sig = np.radians(np.asarray(rotation_deg, float)), np.radians(np.asarray(swivel_deg, float))
     return _rz(sig) @ _R0 @ _rz(rho)
-
-
-def unit_from_theta_phi_deg(theta_deg, phi_deg) -> np.ndarray:
-    t, p = np.radians(np.asarray(theta_deg, float)), np.radians(np.asarray(phi_deg, float))
-    return np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1)
-
-
-def theta_phi_deg(v) -> tuple[np.ndarray, np.ndarray]:
-    """theta in [0, 180], phi in [0, 360) of unit vectors (..., 3)."""
-    v = np.asarray(v, float)
-    theta = np.degrees(np.arccos(np.clip(v[..., 2], -1.0, 1.0)))
-    phi = np.degrees(np.arctan2(v[..., 1], v[..., 0])) % 360.0
-    return theta, phi
 
 
 def detector_direction_lab(azimuth_deg, elevation_deg, offsets: DetectorOffsets = DetectorOffsets()) -> np.ndarray:

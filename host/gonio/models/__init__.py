@@ -8,10 +8,10 @@ discretisation.
     adapt(...), achieved_error(...) adaptive octahedron discretisation (adaptive.py)
 """
 from .base import Model, Parameter
-from .directions import angles_deg, side_frame, unit_vectors_deg
+from .directions import side_frame
 from .quadrature import integrate_projected, model_hemispherical
 from .registry import MODEL_NAMES, make_model
 from .two_stage import ParameterCurve, SideModel, TwoStageModel
 
-__all__ = ["Model", "Parameter", "make_model", "MODEL_NAMES", "side_frame", "unit_vectors_deg", "angles_deg",
+__all__ = ["Model", "Parameter", "make_model", "MODEL_NAMES", "side_frame",
            "TwoStageModel", "SideModel", "ParameterCurve", "integrate_projected", "model_hemispherical"]

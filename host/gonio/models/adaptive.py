@@ -30,7 +30,8 @@ import dataclasses
 import numpy as np
 from scipy.spatial import ConvexHull, cKDTree
 
-from .directions import check_side, normalise
+from ..geometry.directions import angles_deg_from_unit_vectors, check_side
+from .directions import normalise
 
 
 @dataclasses.dataclass
@@ -51,10 +52,7 @@ class Discretisation:
         return int(self.directions.shape[0])
 
     def angles_deg(self) -> tuple[np.ndarray, np.ndarray]:
-        d = self.directions
-        theta = np.degrees(np.arccos(np.clip(d[:, 2], -1, 1)))
-        phi = np.degrees(np.arctan2(d[:, 1], d[:, 0])) % 360.0
-        return theta, phi
+        return angles_deg_from_unit_vectors(self.directions)
 
     def finest_edge_deg(self) -> float:
         """Shortest great-circle edge among the leaf triangles, in degrees."""

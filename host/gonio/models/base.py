@@ -14,7 +14,8 @@ import dataclasses
 
 import numpy as np
 
-from .directions import SideFrame, check_side, forward_direction, side_frame, unit_vectors_deg
+from ..geometry.directions import check_side, unit_vectors_from_angles_deg
+from .directions import SideFrame, forward_direction, side_frame
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,8 +121,8 @@ class Model(abc.ABC):
 
     def brtf_deg(self, params, theta_in_deg, phi_in_deg, theta_out_deg, phi_out_deg) -> np.ndarray:
         """BRTF (1/sr) for directions given as angles in degrees (sample frame)."""
-        return self.brtf(params, unit_vectors_deg(theta_in_deg, phi_in_deg),
-                         unit_vectors_deg(theta_out_deg, phi_out_deg))
+        return self.brtf(params, unit_vectors_from_angles_deg(theta_in_deg, phi_in_deg),
+                         unit_vectors_from_angles_deg(theta_out_deg, phi_out_deg))
 
     has_lobe: bool = True                # concentrated about a direction other than the normal
 

@@ -1,9 +1,10 @@
-"""Direction geometry shared by the models, fits and exports.
+"""The incidence frame the models see directions in.
 
 Sample frame (DESIGN.md 3): z is the front normal, theta from +z in [0, 180] deg
 (theta_out > 90 is transmission), phi counter-clockwise from +x seen from the front.
 Directions are unit vectors pointing away from the sample: x_in toward the source,
-x_out toward the detector.  Degrees at the interfaces, radians inside.
+x_out toward the detector.  Degrees at the interfaces, radians inside; (theta, phi)
+<-> unit vectors and the names of the sides are geometry/directions.py's.
 
 Every model in this package describes one outgoing hemisphere ("side") for light
 incident on the front (x_in . z > 0), in the *incidence frame* of that side:
@@ -25,35 +26,7 @@ import dataclasses
 
 import numpy as np
 
-SIDES = ("transmission", "reflection")
-
-
-def check_side(side: str) -> str:
-    """Return side if it is 'transmission' or 'reflection', else raise."""
-    if side not in SIDES:
-        raise ValueError(f"side must be one of {SIDES}, got {side!r}")
-    return side
-
-
-def unit_vectors_deg(theta_deg, phi_deg) -> np.ndarray:
-    """(..., 3) unit vectors from polar angle theta and azimuth phi in degrees."""
-    t = np.radians(np.asarray(theta_deg, dtype=float))
-    p = np.radians(np.asarray(phi_deg, dtype=float))
-    t, p = np.broadcast_arrays(t, p)
-    st = np.sin(t)
-    return np.stack([st * np.cos(p), st * np.sin(p), np.cos(t)], axis=-1)
-
-
-def angles_deg(v) -> tuple[np.ndarray, np.ndarray]:
-    """(theta_deg in [0, 180], phi_deg in [0, 360)) of (..., 3) vectors (normalised here)."""
-    v = np.asarray(v, dtype=float)
-    norm = np.linalg.norm(v, axis=-1)
-    if np.any(~np.isfinite(norm)) or np.any(norm == 0):
-        raise ValueError("direction vectors must be finite and non-zero")
-    z = np.clip(v[..., 2] / norm, -1.0, 1.0)
-    theta = np.degrees(np.arccos(z))
-    phi = np.degrees(np.arctan2(v[..., 1], v[..., 0])) % 360.0
-    return theta, phi
+from ..geometry.directions import check_side
 
 
 def normalise(v) -> np.ndarray:

@@ -14,7 +14,8 @@ import functools
 
 import numpy as np
 
-from .directions import check_side, normalise
+from ..geometry.directions import check_side
+from .directions import normalise
 
 
 @functools.lru_cache(maxsize=16)

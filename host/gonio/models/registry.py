@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import re
 
+from ..geometry.directions import check_side
 from .base import Model
 from .cosgauss import CosGauss
 from .cosine_power import CosinePowerPair, CosinePowerSum
-from .directions import check_side
 from .gaussian_lobe import GaussianLobe
 from .lambert import Lambert
 from .polynomial import PolynomialSum

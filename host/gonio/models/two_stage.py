@@ -25,8 +25,9 @@ import math
 
 import numpy as np
 
+from ..geometry.directions import check_side, unit_vectors_from_angles_deg
 from .base import Model
-from .directions import check_side, normalise, side_frame, unit_vectors_deg
+from .directions import normalise, side_frame
 from .registry import make_model
 
 FORMAT = "gonio-two-stage-model"
@@ -150,7 +151,8 @@ class TwoStageModel:
 
     def brtf_deg(self, theta_in_deg, phi_in_deg, theta_out_deg, phi_out_deg) -> np.ndarray:
         """BRTF (1/sr) for angles in degrees (sample frame)."""
-        return self.brtf(unit_vectors_deg(theta_in_deg, phi_in_deg), unit_vectors_deg(theta_out_deg, phi_out_deg))
+        return self.brtf(unit_vectors_from_angles_deg(theta_in_deg, phi_in_deg),
+                         unit_vectors_from_angles_deg(theta_out_deg, phi_out_deg))
 
     # --- JSON ---------------------------------------------------------------------------
     def to_dict(self) -> dict:

@@ -37,4 +37,20 @@ def save_all(directory, run, fit) -> list:
     return paths
 
 
-__all__.append("save_all")
+def save_measured(directory, run) -> list:
+    """The plots of a run without a fit into `directory`: per incidence the mountain view
+    of the measured transmission and the in-plane cut.  Returns the paths written."""
+    import pathlib
+
+    directory = pathlib.Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for inc in run.incidences:
+        tag = f"theta{inc.theta_in_deg:05.1f}_phi{inc.phi_in_deg:05.1f}"
+        paths.append(save_mountain(directory / f"mountain_transmission_{tag}.png", inc=inc, side="transmission",
+                                   title=f"{run.sample_name}: theta_in {inc.theta_in_deg:g} deg"))
+        paths.append(save_in_plane(directory / f"inplane_{tag}.png", inc))
+    return paths
+
+
+__all__ += ["save_all", "save_measured"]

@@ -12,7 +12,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..fit.per_incidence import IncidenceFit, side_points
-from ..models.directions import side_frame, unit_vectors_deg
+from ..geometry.directions import unit_vectors_from_angles_deg
+from ..models.directions import side_frame
 from ..models.two_stage import TwoStageModel
 from .style import new_figure, save_png
 
@@ -24,8 +25,8 @@ def in_plane_points(inc, side: str = "transmission", tolerance_deg: float = 2.0)
     idx = side_points(inc, side)
     if idx.size == 0:
         return idx, np.zeros(0)
-    x_in = unit_vectors_deg(inc.theta_in_deg, inc.phi_in_deg)
-    fr = side_frame(x_in, unit_vectors_deg(inc.theta_out_deg[idx], inc.phi_out_deg[idx]), side)
+    x_in = unit_vectors_from_angles_deg(inc.theta_in_deg, inc.phi_in_deg)
+    fr = side_frame(x_in, unit_vectors_from_angles_deg(inc.theta_out_deg[idx], inc.phi_out_deg[idx]), side)
     off_plane = np.degrees(np.arcsin(np.clip(np.abs(fr.o2), 0, 1)))
     keep = off_plane <= tolerance_deg
     signed = np.degrees(np.arctan2(-fr.o1, fr.oc))
@@ -49,7 +50,7 @@ def in_plane_figure(inc, *, fit: IncidenceFit | None = None, model: TwoStageMode
                 label=f"measured (within {tolerance_deg:g} deg of the plane)")
     grid = np.linspace(-89.9, 89.9, 721)
     d = plane_directions(inc.theta_in_deg, inc.phi_in_deg, side, grid)
-    x_in = unit_vectors_deg(inc.theta_in_deg, inc.phi_in_deg)
+    x_in = unit_vectors_from_angles_deg(inc.theta_in_deg, inc.phi_in_deg)
     if fit is not None:
         ax.plot(grid, fit.model.brtf(fit.params, x_in, d), color="C3", lw=1.4,
                 label=f"fit {fit.model.spec}, chi2/dof = {fit.chi2_per_dof:.3g}" if fit.chi2_per_dof else "fit")

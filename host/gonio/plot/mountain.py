@@ -16,7 +16,7 @@ from matplotlib import colors
 from matplotlib.figure import Figure
 from matplotlib.tri import Triangulation
 
-from ..models.directions import unit_vectors_deg
+from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.two_stage import TwoStageModel
 from .projection import contour_levels, project, radius_deg
 from .style import new_figure, save_png
@@ -31,7 +31,8 @@ def model_grid(model: TwoStageModel, theta_in_deg: float, phi_in_deg: float = 0.
     p = np.linspace(0.0, 360.0, n_phi)
     R, P = np.meshgrid(r, p, indexing="ij")
     theta = 180.0 - R if side == "transmission" else R
-    values = model.brtf(unit_vectors_deg(theta_in_deg, phi_in_deg), unit_vectors_deg(theta, P).reshape(-1, 3))
+    values = model.brtf(unit_vectors_from_angles_deg(theta_in_deg, phi_in_deg),
+                        unit_vectors_from_angles_deg(theta, P).reshape(-1, 3))
     x, y = R * np.cos(np.radians(P)), R * np.sin(np.radians(P))
     return x, y, values.reshape(R.shape)
 

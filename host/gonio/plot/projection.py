@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..models.directions import check_side
+from ..geometry.directions import check_side
 
 
 def radius_deg(theta_out_deg, side: str) -> np.ndarray:

@@ -30,7 +30,7 @@ class Dark:
 
 
 def dark_from_sweeps(sweeps) -> Dark:
-    """sweeps: raw-file sweep groups (h5py) taken with the shutter closed."""
+    """sweeps: raw-file sweep groups (h5py, or storage.raw.SweepRecord) taken with the shutter closed."""
     det = {s: [] for s in range(8)}
     ref, positions = [], set()
     for g in sweeps:

@@ -10,9 +10,9 @@ ADC_COUNTS = 2**23
 
 @dataclasses.dataclass(frozen=True)
 class Electronics:
-    transimpedance_v_a: np.ndarray   # (8,) per stage, from the device (0x2121)
-    time_constant_s: np.ndarray      # (8,) first-order lag per stage (0x2122)
-    adc_full_scale_v: float          # (0x2124)
+    transimpedance_v_a: np.ndarray   # (8,) per stage, from the device (GAIN_TRANSIMPEDANCE)
+    time_constant_s: np.ndarray      # (8,) first-order lag per stage (GAIN_TIME_CONSTANT)
+    adc_full_scale_v: float          # (ADC_FULL_SCALE)
     # (8,) true / nominal transimpedance relative to stage 0, calibrated on the run (gain.py)
     gain_correction: np.ndarray = dataclasses.field(default_factory=lambda: np.ones(8))
 

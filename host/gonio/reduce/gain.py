@@ -1,9 +1,9 @@
 """Gain ratios of the amplifier stages, calibrated on the run itself.
 
-The stages' true transimpedances differ from the nominal decades (0x2121) by a few
-0.1 %: a BRTF point measured at stage k against a reference beam integrated at stage
-0 would be off by that much, and a curve crossing stages would show a step at every
-switch.  Only ratios matter (eq. 3.3 divides by Sigma, measured on the same amplifier),
+The stages' true transimpedances differ from the nominal decades (GAIN_TRANSIMPEDANCE)
+by a few 0.1 %: a BRTF point measured at stage k against a reference beam integrated
+at stage 0 would be off by that much, and a curve crossing stages would show a step at
+every switch.  Only ratios matter (eq. 3.3 divides by Sigma, measured on the same amplifier),
 so every stage is calibrated relative to stage 0.
 
 Every auto-ranging switch on a smooth signal is a comparison: the last settled samples

@@ -22,8 +22,9 @@ For an incidence, pipeline.lamp_interpolation uses max(d^2, that expectation) as
 squared size of the change when the rasters disagree (a jump happened), d^2 when they
 agree (no jump: nothing to add), and s^2 lambda (t - t_open) without a closing raster.
 
-`gonio lamp-stability RAW...` estimates the constants from a rig's raw files and writes
-them to a JSON file that `gonio reduce --lamp-stability FILE` uses.  DEFAULT is the
+`gonio lamp-stability RAW...` estimates the constants from a rig's raw files
+(lamp_stability_from_raw.py) and writes them to a JSON file that `gonio reduce
+--lamp-stability FILE` uses.  DEFAULT is the
 simulated rig's, from 269 runs of bench/tau_coverage.py (docs/measuring.md).
 """
 from __future__ import annotations
@@ -153,64 +154,6 @@ def estimate(spans_s, changes, sigma_changes=None, source: str = "") -> LampStab
 DEFAULT = LampStability(jump_rate_per_s=0.0034275550657064347, change_rms_rel=0.0005733457565676429,
                         runs=269, runs_with_jump=153, source="simulated rig, bench/tau_coverage.py seeds 0-44",
                         pointing_rms_deg=0.006848240605287408)
-
-
-@dataclasses.dataclass(frozen=True)
-class RasterPair:
-    """What one raw file says about the lamp: its two rasters' span and change."""
-    path: str
-    span_s: float
-    change: float
-    sigma_change: float
-    center_deg: tuple = (float("nan"), float("nan"))   # the opening raster's beam centre (azimuth, elevation)
-
-
-def raster_pair(path) -> RasterPair | None:
-    """The opening and closing rasters of a raw file (None when it has no closing one)."""
-    from ..storage.raw import RawRun
-    from .pipeline import calibrate
-    with RawRun(path) as run:
-        cal = calibrate(run)
-    if not cal.has_closing_reference:
-        return None
-    t0, t1 = cal.reference_times_s
-    return RasterPair(str(path), t1 - t0, cal.lamp_change, cal.lamp_change_sigma,
-                      (cal.reference.center_azimuth_deg, cal.reference.center_elevation_deg))
-
-
-def from_raw_files(paths, jobs: int = 1, progress=None) -> tuple[LampStability, list[RasterPair], dict]:
-    """Estimates the rig's LampStability from its raw files.  Returns it, the pairs it
-    used and {path: why it was left out} for files without a closing raster or that
-    could not be calibrated (one bad file does not lose the others)."""
-    from concurrent.futures import ProcessPoolExecutor
-    paths = [str(p) for p in paths]
-    pairs, skipped = [], {}
-
-    def take(p, result):
-        if isinstance(result, Exception):
-            skipped[p] = f"{type(result).__name__}: {result}"
-        elif result is None:
-            skipped[p] = "no closing raster"
-        else:
-            pairs.append(result)
-        if progress:
-            progress(p)
-
-    if jobs > 1:
-        with ProcessPoolExecutor(jobs) as pool:
-            futures = {p: pool.submit(raster_pair, p) for p in paths}
-            for p, f in futures.items():
-                take(p, f.exception() or f.result())
-    else:
-        for p in paths:
-            try:
-                take(p, raster_pair(p))
-            except (OSError, ValueError, KeyError) as e:
-                take(p, e)
-    st = estimate([q.span_s for q in pairs], [q.change for q in pairs], [q.sigma_change for q in pairs],
-                  source=f"{len(pairs)} raw files")
-    st = dataclasses.replace(st, pointing_rms_deg=pointing_rms_deg([q.center_deg for q in pairs]))
-    return st, pairs, skipped
 
 
 def pointing_rms_deg(centers_deg) -> float:

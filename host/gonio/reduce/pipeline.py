@@ -8,11 +8,12 @@ import json
 import numpy as np
 
 from .. import sphere
-from ..geometry import DetectorOffsets, exit_direction, theta_phi_deg
+from ..geometry import DetectorOffsets, angles_deg_from_unit_vectors, exit_direction
 from ..reduced import IncidenceBRTF, ReducedRun
 from ..scan.peak_block import PeakBox
 from ..scan.strategy import Look
 from ..storage.raw import RawRun
+from ..storage.reduced import write_reduced
 from .dark import Dark, dark_from_sweeps
 from .electronics import Electronics
 from .gain import GainCalibration, calibrate_gains
@@ -269,7 +270,7 @@ def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) ->
     scale, rel_lamp = lamp_interpolation(cal, min(t[0] for t in times), max(t[1] for t in times))
     b, s = b / scale, s / scale
     merged = sphere.merge_directions(x, b, s)
-    theta, phi = theta_phi_deg(merged.vectors)
+    theta, phi = angles_deg_from_unit_vectors(merged.vectors)
     inc = IncidenceBRTF(float(g0.attrs["theta_in_deg"]), float(g0.attrs["phi_in_deg"]), theta, phi,
                         merged.values, merged.sigmas)
     # the block's even raster has its own discretisation estimate (its halves), the rest
@@ -306,7 +307,7 @@ def _half_values(x, b, s, sweep_index, half, point_region) -> dict:
     the P2 correction as there."""
     m = np.isin(sweep_index, np.fromiter(half, dtype=int))
     merged = sphere.merge_directions(x[m], b[m], s[m])
-    theta, phi = theta_phi_deg(merged.vectors)
+    theta, phi = angles_deg_from_unit_vectors(merged.vectors)
     region = None
     if point_region is not None:
         region = np.zeros(len(merged.values), dtype=bool)
@@ -327,6 +328,12 @@ def grid_of(inc: IncidenceBRTF, max_edge_deg: float = 12.0):
     return g.theta_deg, g.phi_deg, np.ma.filled(g.values, 0.0), g.supported
 
 
+def write_reduction(path, run: ReducedRun, cal: Calibration) -> None:
+    """The reduced file of `run`: its points, budgets and calibration summary, and each
+    incidence resampled to the file's regular grid (grid_of)."""
+    write_reduced(path, run, cal.summary(), grids={k: grid_of(inc) for k, inc in enumerate(run.incidences)})
+
+
 def reduce_run(path, lamp_stability: LampStability | None = None) -> tuple[ReducedRun, Calibration]:
     """Reduces the raw file at `path`: every incidence's BRTF and tau/rho budgets, and the
     calibration they used.  lamp_stability: the rig's lamp constants (default the
@@ -342,3 +349,19 @@ def reduce_run(path, lamp_stability: LampStability | None = None) -> tuple[Reduc
         meta = {k: run.attr(k) for k in ("sample_name", "operator_notes", "rig", "strategy", "eds_sha256")}
         meta["raw_file"] = str(path)
         return ReducedRun(str(run.attr("sample_name", "")), incidences, meta), cal
+
+
+def reduction_warnings(reduced: ReducedRun, cal: Calibration) -> list[str]:
+    """What a reduction warns about: the calibration's warnings, and the incidences whose
+    sigma leaves out the lamp-pointing term for want of a neighbouring incidence."""
+    warnings = list(cal.warnings)
+    lonely = [inc.theta_in_deg for inc in reduced.incidences if inc.tau is not None and inc.tau.sigma_pointing is None]
+    if lonely and cal.lamp_stability.pointing_rms_deg > 0:
+        # the pointing term is the slope of tau_dh in theta_in times the beam's wander: without
+        # a neighbouring incidence the slope is unknown, and sigma leaves the term out
+        warnings.append(f"theta_in {', '.join(f'{t:g}' for t in lonely)} deg: no neighbouring incidence (same "
+                        f"phi_in), so sigma has no lamp-pointing term (|d tau_dh / d theta_in| x "
+                        f"{cal.lamp_stability.pointing_rms_deg:.4f} deg rms); where tau_dh changes fast with "
+                        f"theta_in (delta-like, banded samples: honeycomb 0.0084 per deg at the normal) measure "
+                        f"a neighbouring incidence too")
+    return warnings

@@ -36,7 +36,8 @@ def effective_delay_s(electronics: Electronics, stage, period_s: float) -> np.nd
 
 def sweep_samples(g, electronics: Electronics, dark: Dark, scales: dict, r0_counts: float | None,
                   lag: bool = True) -> SweepSamples:
-    """g: a raw-file sweep group.  r0_counts None: no lamp normalisation (R/R0 = 1)."""
+    """g: a raw-file sweep group, in the file (h5py) or as the writer stored it
+    (storage.raw.SweepRecord).  r0_counts None: no lamp normalisation (R/R0 = 1)."""
     t = g["time_us"][()].astype(np.float64) * 1e-6
     pos = g["position"][()].astype(np.float64)
     stage = g["gain_stage"][()].astype(np.intp)

@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .detector_space import reach_elevation_deg
 from .plan import Plan, Sweep
-from .strategy import Incidence, Look, Strategy, max_elevation_deg, transmission_azimuths_deg
+from .strategy import Incidence, Look, Strategy, transmission_azimuths_deg
 
 NOISE_FLOOR_SIGMAS = 5.0
 
@@ -82,7 +83,7 @@ class Adaptive1995(Strategy):
 
     def plans(self, inc: Incidence):
         azimuths = transmission_azimuths_deg(inc.swivel_deg, self.spacing)
-        hi = max_elevation_deg(max(self.v_pre, self.v_fine))
+        hi = reach_elevation_deg(max(self.v_pre, self.v_fine))
         lo = -hi
         pre = [Sweep(4, *((lo, hi) if k % 2 == 0 else (hi, lo)), self.v_pre, self.rate_hz, "measure",
                      self._fixed(inc, az), incidence=inc.index, tag=f"prescan:{k}")

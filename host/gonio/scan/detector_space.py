@@ -23,12 +23,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 from .plan import Sweep
-from .strategy import ELEVATION_ACCEL_DEG_S2, ELEVATION_LIMIT_DEG, Incidence
+from .strategy import Incidence
 
-AZIMUTH_LIMIT_DEG = 185.0          # the reference build's software limits of axis 3
-AZIMUTH_ACCEL_DEG_S2 = 100.0
+if TYPE_CHECKING:
+    from ..driver.kinematics import Kinematics
+
+AZIMUTH_AXIS, ELEVATION_AXIS = 3, 4
+# planned sweeps keep this much room beyond the firmware's run-up, so that rounding
+# their ends and speed to whole increments never takes the run-up past a limit
+REACH_SPARE_INCREMENTS = 24
 SWEEP_VELOCITY_MAX_DEG_S = 30.0    # the detector axes' maximum (0x607F)
 SWEEP_VELOCITY_MIN_DEG_S = 2.0
 EDGE_MARGIN_DEG = 0.5              # keep lines this far inside the grazing boundary |u| = 90
@@ -44,25 +50,42 @@ def wrap_deg(x: float) -> float:
     return y - 180.0
 
 
-def run_up_deg(velocity_deg_s: float, accel_deg_s2: float = ELEVATION_ACCEL_DEG_S2) -> float:
-    """Run-up distance of a sweep as the firmware does it (plan.run_up_deg), with margin."""
-    return velocity_deg_s**2 / (2 * accel_deg_s2) + velocity_deg_s / 200 + 0.05
+def detector_kinematics(axis: int) -> Kinematics:
+    """Kinematics of detector axis 3 (azimuth) or 4 (elevation) as protocol/gonio.eds
+    sets them: what plans are made for."""
+    # imported here: the driver package loads python-can and canopen, which the
+    # reduction (importing this module through peak_block) does not need
+    from ..driver.kinematics import eds_kinematics
+    return eds_kinematics()[axis]
+
+
+def limit_deg(axis: int) -> float:
+    """Largest |angle| within the software limits of a detector axis."""
+    lo, hi = detector_kinematics(axis).limits_deg
+    return min(-lo, hi)
+
+
+def planned_run_up_deg(velocity_deg_s: float, axis: int) -> float:
+    """Run-up (and run-out) of a sweep of a detector axis as plans reckon it: the
+    firmware's, with REACH_SPARE_INCREMENTS more."""
+    return detector_kinematics(axis).run_up_deg(velocity_deg_s, REACH_SPARE_INCREMENTS)
 
 
 def reach_elevation_deg(velocity_deg_s: float) -> float:
     """Largest |elevation| a sweep at this speed may start or end at."""
-    return ELEVATION_LIMIT_DEG - run_up_deg(velocity_deg_s, ELEVATION_ACCEL_DEG_S2)
+    return limit_deg(ELEVATION_AXIS) - planned_run_up_deg(velocity_deg_s, ELEVATION_AXIS)
 
 
 def reach_azimuth_deg(velocity_deg_s: float) -> float:
     """Largest |azimuth| an azimuth sweep at this speed may start or end at."""
-    return AZIMUTH_LIMIT_DEG - run_up_deg(velocity_deg_s, AZIMUTH_ACCEL_DEG_S2)
+    return limit_deg(AZIMUTH_AXIS) - planned_run_up_deg(velocity_deg_s, AZIMUTH_AXIS)
 
 
 def sweep_velocity_deg_s(length_deg: float, v_max: float = SWEEP_VELOCITY_MAX_DEG_S) -> float:
     """The speed that covers a window of this length fastest: a sweep of length L at v takes
     about L/v + 2 v/a (acceleration, run-up and run-out), least at v = sqrt(a L / 2)."""
-    v = math.sqrt(ELEVATION_ACCEL_DEG_S2 * max(length_deg, 0.0) / 2.0)
+    a = detector_kinematics(ELEVATION_AXIS).acceleration_deg_s2
+    v = math.sqrt(a * max(length_deg, 0.0) / 2.0)
     return float(min(max(v, SWEEP_VELOCITY_MIN_DEG_S), v_max))
 
 
@@ -88,8 +111,11 @@ class Frame:
         a = np.asarray(azimuth_deg, dtype=float) - self.a0_deg
         return np.mod(a + 180.0, 360.0) - 180.0 if a.ndim else wrap_deg(float(a))
 
-    def azimuths_of_u(self, u_deg: float, reach_deg: float = AZIMUTH_LIMIT_DEG) -> list[float]:
-        """The axis azimuths (within +-reach) that point at u: one, or two near the seam."""
+    def azimuths_of_u(self, u_deg: float, reach_deg: float | None = None) -> list[float]:
+        """The axis azimuths (within +-reach, by default the axis' limits) that point at u:
+        one, or two near the seam."""
+        if reach_deg is None:
+            reach_deg = limit_deg(AZIMUTH_AXIS)
         a = wrap_deg(self.a0_deg + u_deg)
         out = [x for x in (a - 360.0, a, a + 360.0) if -reach_deg <= x <= reach_deg]
         return sorted(out)

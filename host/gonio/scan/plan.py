@@ -4,9 +4,14 @@ A Sweep moves one axis at constant velocity between two angles while sampling, w
 the other axes standing at given angles, a gain mode and the shutter state.  A Plan is
 a list of sweeps plus the incidences they belong to.  Its rig time is estimated from
 the axes' kinematics the way the executor and the firmware move (docs/protocol.md
-"Sweeps"): the axes that stand still and the swept one, to its run-up point
-start - v^2/(2a), are positioned at once (profile moves, gonio.driver.axes.move_together);
-then the swept axis crosses the window at v and runs out as far beyond the end.
+"Sweeps"): the axes that stand still and the swept one, to its run-up point before
+the start (gonio.driver.kinematics), are positioned at once (profile moves,
+gonio.driver.axes.move_together); then the swept axis crosses the window at v and runs
+out as far beyond the end.
+
+A plan is saved as JSON (format gonio-plan/1: `gonio plan -o`, Plan.save) and read back
+strictly (Plan.load): a malformed file is refused naming the file, the sweep and what is
+wrong, before any rig sees it.
 """
 from __future__ import annotations
 
@@ -14,9 +19,16 @@ import dataclasses
 import json
 from pathlib import Path
 
+FORMAT = "gonio-plan/1"
+WRITTEN_BY = "a plan is the JSON that `gonio plan ... -o plan.json` writes"
 KINDS = ("measure", "dark", "reference", "calibration")
 SDO_OVERHEAD_S = 0.004     # a sweep's set-up: about fifteen SDO round trips of ~0.26 ms
 MOVE_OVERHEAD_S = 0.0015   # a positioning move's handshake (per axis; the handshakes are SDOs, one after another)
+
+
+class PlanError(ValueError):
+    """A plan that is malformed (refused by Plan.from_json naming the file and the sweep) or
+    that the rig cannot run (outside an axis's limits, faster than it can go: validate)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,27 +92,44 @@ class Plan:
         return Plan(self.sweeps + other.sweeps, self.incidences or other.incidences, self.strategy, self.parameters)
 
     def to_json(self) -> str:
-        return json.dumps({"format": "gonio-plan/1", "strategy": self.strategy, "parameters": self.parameters,
+        return json.dumps({"format": FORMAT, "strategy": self.strategy, "parameters": self.parameters,
                            "incidences": [list(i) for i in self.incidences],
                            "sweeps": [s.to_dict() for s in self.sweeps]}, indent=1)
 
     @classmethod
-    def from_json(cls, text: str) -> "Plan":
+    def from_json(cls, text: str, source: str = "plan") -> "Plan":
+        """A plan from its JSON, checked as data: a malformed one is refused (PlanError)
+        naming `source` (the file), the sweep and what is wrong.  Whether the rig can run
+        it is checked on the rig (validate)."""
         try:
             d = json.loads(text)
         except json.JSONDecodeError as e:
-            raise ValueError(f"not a plan: {e}") from e
-        if d.get("format") != "gonio-plan/1":
-            raise ValueError(f"not a gonio plan (format {d.get('format')!r}, expected 'gonio-plan/1')")
-        return cls([Sweep.from_dict(s) for s in d["sweeps"]], [tuple(i) for i in d.get("incidences", [])],
-                   d.get("strategy", ""), d.get("parameters", {}))
+            raise PlanError(f"{source}: not JSON ({e}); {WRITTEN_BY}") from e
+        if not isinstance(d, dict) or d.get("format") != FORMAT:
+            fmt = d.get("format") if isinstance(d, dict) else type(d).__name__
+            raise PlanError(f"{source}: format {fmt!r}, expected {FORMAT!r} (gonio plan -o plan.json)")
+        incs = d.get("incidences")
+        if not isinstance(incs, list) or not incs or not all(
+                isinstance(i, list) and len(i) == 2 and all(isinstance(v, (int, float)) for v in i) for i in incs):
+            raise PlanError(f"{source}: 'incidences' is {incs!r}; expected a list of [theta_in, phi_in] "
+                            f"pairs in degrees")
+        sweeps = d.get("sweeps")
+        if not isinstance(sweeps, list) or not sweeps:
+            raise PlanError(f"{source}: 'sweeps' is {sweeps!r}; expected a list of sweeps")
+        return cls([_sweep_from_json(sd, i, source) for i, sd in enumerate(sweeps)],
+                   [(float(t), float(p)) for t, p in incs], str(d.get("strategy", "")), d.get("parameters") or {})
 
     def save(self, path) -> None:
         Path(path).write_text(self.to_json())
 
     @classmethod
     def load(cls, path) -> "Plan":
-        return cls.from_json(Path(path).read_text())
+        """A saved plan (Plan.save, gonio plan -o), checked as from_json checks it."""
+        try:
+            text = Path(path).read_text()
+        except (OSError, UnicodeDecodeError) as e:
+            raise PlanError(f"{path}: cannot read it as a text file ({e}); {WRITTEN_BY}") from e
+        return cls.from_json(text, str(path))
 
     def describe(self, kinematics=None) -> str:
         lines = [f"plan '{self.strategy}': {len(self.sweeps)} sweeps, {sum(s.samples for s in self.sweeps)} samples, "
@@ -116,8 +145,23 @@ class Plan:
         return "\n".join(lines)
 
 
-class PlanError(ValueError):
-    """A plan the rig cannot run (outside an axis's limits, faster than it can go)."""
+_SWEEP_FIELDS = frozenset(f.name for f in dataclasses.fields(Sweep))
+_REQUIRED_SWEEP_FIELDS = frozenset(f.name for f in dataclasses.fields(Sweep)
+                                  if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING)
+
+
+def _sweep_from_json(sd, i: int, source: str) -> Sweep:
+    """Sweep i of a plan's JSON; PlanError naming the source, the sweep and what is wrong."""
+    if not isinstance(sd, dict):
+        raise PlanError(f"{source}: sweep {i} is {sd!r}, not an object")
+    unknown, missing = sorted(set(sd) - _SWEEP_FIELDS), sorted(_REQUIRED_SWEEP_FIELDS - set(sd))
+    if unknown or missing:
+        raise PlanError(f"{source}: sweep {i} " + "; ".join(
+            ([f"has unknown fields {unknown}"] if unknown else []) + ([f"lacks {missing}"] if missing else [])))
+    try:
+        return Sweep.from_dict(sd)
+    except (TypeError, ValueError) as e:
+        raise PlanError(f"{source}: sweep {i}: {e}") from e
 
 
 def validate(plan: Plan, kinematics: dict) -> None:
@@ -134,7 +178,7 @@ def validate(plan: Plan, kinematics: dict) -> None:
                             f"goes ({k.max_velocity_deg_s:.1f} deg/s)")
         if k.limits_deg:
             sign = 1.0 if s.end_deg > s.start_deg else -1.0
-            r = run_up_deg(k, s.velocity_deg_s)
+            r = k.run_up_deg(s.velocity_deg_s)
             lo, hi = sorted((s.start_deg - sign * r, s.end_deg + sign * r))
             if lo < k.limits_deg[0] or hi > k.limits_deg[1]:
                 raise PlanError(f"sweep {i} ({s.tag or s.kind}): axis {s.axis} from {s.start_deg:.3f} to "
@@ -150,13 +194,8 @@ class Cost:
     per_sweep_s: list[float]
 
 
-def run_up_deg(kin, v_deg_s: float) -> float:
-    """The firmware's run-up distance: v^2/(2a) + 5 ms at speed + 16 increments."""
-    return v_deg_s**2 / (2 * kin.acceleration_deg_s2) + v_deg_s / 200 + 16 / float(kin.increments_per_degree)
-
-
 def estimate_cost(plan: Plan, kinematics: dict, start_deg: dict[int, float] | None = None) -> Cost:
-    """Rig time of a plan; kinematics maps axis -> driver.axes.Kinematics."""
+    """Rig time of a plan; kinematics maps axis -> driver.kinematics.Kinematics."""
     pos = dict(start_deg or {})
     total = acquiring = moving = 0.0
     per = []
@@ -164,7 +203,7 @@ def estimate_cost(plan: Plan, kinematics: dict, start_deg: dict[int, float] | No
         k = kinematics[s.axis]
         v = min(s.velocity_deg_s, k.max_velocity_deg_s)
         sign = 1.0 if s.end_deg > s.start_deg else -1.0
-        r = run_up_deg(k, v)
+        r = k.run_up_deg(v)
         pre, post = s.start_deg - sign * r, s.end_deg + sign * r
         # the standing axes and the swept one (to its run-up point) move at once, each at
         # its profile velocity: the positioning takes as long as the longest move

@@ -17,14 +17,13 @@ import dataclasses
 
 import numpy as np
 
-from .detector_space import AZIMUTH_ACCEL_DEG_S2, run_up_deg
+from .detector_space import detector_kinematics, planned_run_up_deg
 from .plan import Sweep
 
-POSITIONING_VELOCITY_DEG_S = 30.0   # the detector axes' profile velocity (0x6081 default: their top speed)
 
-
-def move_time_s(distance_deg, velocity_deg_s: float, accel_deg_s2: float = AZIMUTH_ACCEL_DEG_S2):
-    """Trapezoidal (or triangular) move time, vectorised; as driver.axes.Kinematics."""
+def move_time_s(distance_deg, velocity_deg_s, accel_deg_s2):
+    """Trapezoidal (or triangular) move time, vectorised (braking as fast as it
+    accelerates); as driver.kinematics.Kinematics."""
     d = np.abs(np.asarray(distance_deg, dtype=float))
     v, a = velocity_deg_s, accel_deg_s2
     ramps = v * v / a
@@ -44,16 +43,25 @@ class _Options:
     start_deg: np.ndarray       # the swept axis at the run-up point
     end_deg: np.ndarray         # ... and after the run-out
     side: np.ndarray            # +1 / -1: the side of the seam the azimuth is on
+    fixed_motion: np.ndarray    # (velocity, acceleration) of the standing axis' positioning
+    swept_motion: np.ndarray    # ... and of the swept axis'
+
+
+def positioning_motion(axis: int) -> tuple[float, float]:
+    """(velocity, acceleration) of a detector axis' positioning moves (profile velocity,
+    0x6081, at most its maximum)."""
+    k = detector_kinematics(axis)
+    return min(k.profile_velocity_deg_s or k.max_velocity_deg_s, k.max_velocity_deg_s), k.acceleration_deg_s2
 
 
 def _options(candidates: list[list[Sweep]]) -> _Options:
-    cand, sweeps, axis, fixed, start, end, side = [], [], [], [], [], [], []
+    cand, sweeps, axis, fixed, start, end, side, fixed_motion, swept_motion = [], [], [], [], [], [], [], [], []
     for i, alts in enumerate(candidates):
         for s in alts:
             for rev in (False, True):
                 t = dataclasses.replace(s, start_deg=s.end_deg, end_deg=s.start_deg) if rev else s
                 sign = 1.0 if t.end_deg > t.start_deg else -1.0
-                r = run_up_deg(t.velocity_deg_s)
+                r = planned_run_up_deg(t.velocity_deg_s, t.axis)
                 other = 3 if t.axis == 4 else 4
                 cand.append(i)
                 sweeps.append(t)
@@ -63,8 +71,10 @@ def _options(candidates: list[list[Sweep]]) -> _Options:
                 end.append(t.end_deg + sign * r)
                 az = t.fixed[3] if t.axis == 4 else 0.5 * (t.start_deg + t.end_deg)
                 side.append(1 if az >= 0 else -1)
+                fixed_motion.append(positioning_motion(other))
+                swept_motion.append(positioning_motion(t.axis))
     return _Options(np.array(cand), sweeps, np.array(axis), np.array(fixed), np.array(start), np.array(end),
-                    np.array(side))
+                    np.array(side), np.array(fixed_motion).reshape(-1, 2), np.array(swept_motion).reshape(-1, 2))
 
 
 def _cost(o: _Options, az_deg: float, el_deg: float, idx: np.ndarray) -> np.ndarray:
@@ -72,8 +82,9 @@ def _cost(o: _Options, az_deg: float, el_deg: float, idx: np.ndarray) -> np.ndar
     is_e = o.axis[idx] == 4
     here_fixed = np.where(is_e, az_deg, el_deg)
     here_swept = np.where(is_e, el_deg, az_deg)
-    return np.maximum(move_time_s(o.fixed_deg[idx] - here_fixed, POSITIONING_VELOCITY_DEG_S),
-                      move_time_s(o.start_deg[idx] - here_swept, POSITIONING_VELOCITY_DEG_S))
+    fm, sm = o.fixed_motion[idx], o.swept_motion[idx]
+    return np.maximum(move_time_s(o.fixed_deg[idx] - here_fixed, fm[:, 0], fm[:, 1]),
+                      move_time_s(o.start_deg[idx] - here_swept, sm[:, 0], sm[:, 1]))
 
 
 def _greedy(o: _Options, n_cand: int, az: float, el: float, sides: tuple[int, ...]):
@@ -118,7 +129,7 @@ def end_position_deg(sweeps: list[Sweep], default: tuple[float, float]) -> tuple
         return default
     s = sweeps[-1]
     sign = 1.0 if s.end_deg > s.start_deg else -1.0
-    r = run_up_deg(s.velocity_deg_s)
+    r = planned_run_up_deg(s.velocity_deg_s, s.axis)
     if s.axis == 4:
         return s.fixed[3], s.end_deg + sign * r
     return s.end_deg + sign * r, s.fixed[4]

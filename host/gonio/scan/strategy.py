@@ -13,6 +13,7 @@ from typing import Generator
 
 import numpy as np
 
+from ..geometry import axes_for_incidence
 from .plan import Plan
 
 
@@ -45,16 +46,23 @@ class Strategy(abc.ABC):
         """Yields plans; each yield receives the Look after that plan ran."""
 
 
-# the reference build's detector elevation: software limits +-91 deg, 100 deg/s^2
-ELEVATION_LIMIT_DEG = 91.0
-ELEVATION_ACCEL_DEG_S2 = 100.0
+def first_plans(strategy: Strategy, incidences: list[tuple[float, float]]) -> list[Plan]:
+    """Each incidence's first plan, (theta_in, phi_in) in degrees, as known before
+    anything is measured: an adaptive strategy refines from the data, so only its first
+    stage is known.  Each incidence asks a generator of its own from `strategy`."""
+    plans = []
+    for k, (theta, phi) in enumerate(incidences):
+        rotation, swivel = axes_for_incidence(theta, phi)
+        plans.append(next(strategy.plans(Incidence(k, theta, phi, rotation, swivel))))
+    return plans
 
 
-def max_elevation_deg(velocity_deg_s: float, limit_deg: float = ELEVATION_LIMIT_DEG,
-                      accel_deg_s2: float = ELEVATION_ACCEL_DEG_S2) -> float:
-    """The farthest a sweep at this speed may start or end, with its run-up inside the limits."""
-    run_up = velocity_deg_s**2 / (2 * accel_deg_s2) + velocity_deg_s / 200 + 0.05
-    return limit_deg - run_up
+def first_stage_plan(strategy: Strategy, incidences: list[tuple[float, float]]) -> Plan:
+    """One plan holding every incidence's first plan (first_plans), in incidence order:
+    what `gonio plan -o` saves and a run records before it starts."""
+    firsts = first_plans(strategy, incidences)
+    return Plan([s for p in firsts for s in p.sweeps], list(incidences), strategy.name,
+                firsts[0].parameters if firsts else {})
 
 
 def transmission_azimuths_deg(swivel_deg: float, spacing_deg: float, margin_deg: float = 0.0) -> np.ndarray:

@@ -2,8 +2,9 @@
 azimuths over the transmission hemisphere, serpentine, one plan."""
 from __future__ import annotations
 
+from .detector_space import reach_elevation_deg
 from .plan import Plan, Sweep
-from .strategy import Incidence, Strategy, max_elevation_deg, transmission_azimuths_deg
+from .strategy import Incidence, Strategy, transmission_azimuths_deg
 
 
 
@@ -18,7 +19,7 @@ class Uniform(Strategy):
     def plan(self, inc: Incidence) -> Plan:
         sweeps = []
         for k, az in enumerate(transmission_azimuths_deg(inc.swivel_deg, self.spacing_deg)):
-            hi = max_elevation_deg(self.velocity_deg_s)
+            hi = reach_elevation_deg(self.velocity_deg_s)
             lo = -hi
             start, end = (lo, hi) if k % 2 == 0 else (hi, lo)
             sweeps.append(Sweep(4, start, end, self.velocity_deg_s, self.rate_hz, "measure",

@@ -20,9 +20,9 @@ or, keeping the prepared hemisphere for areas, tau and grids alike:
     res = sphere.integrate_hemisphere(hemi, rel_sigma_reference_beam=2e-3)
     grid = sphere.resample_hemispheres([hemi], theta_grid_deg, phi_grid_deg)
 """
-from .directions import (REFLECTION, SIDES, TRANSMISSION, angles_deg_from_unit_vectors,
-                         from_hemisphere_frame, hemisphere_mask, on_equator_mask, polar_angle_rad,
-                         to_hemisphere_frame, unit_vectors_from_angles_deg)
+from ..geometry.directions import (REFLECTION, SIDES, TRANSMISSION, angles_deg_from_unit_vectors,
+                                   unit_vectors_from_angles_deg)
+from .directions import from_hemisphere_frame, hemisphere_mask, on_equator_mask, polar_angle_rad, to_hemisphere_frame
 from .grid import SphereGrid, resample_hemispheres, resample_to_grid
 from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere
 from .integrate import (HemisphereIntegral, halving_reach, halving_sigma, hemisphere_integral, hemisphere_value,

@@ -1,5 +1,6 @@
-"""Directions on the sphere: (theta, phi) in degrees <-> unit vectors, and the two
-hemispheres of the sample frame.
+"""The two hemispheres of the sample frame, and the hemisphere frame the sphere
+numerics work in.  (theta, phi) <-> unit vectors and the names of the sides are the
+geometry's (geometry/directions.py); gonio.sphere exports them too.
 
 Sample frame (DESIGN.md 3): z is the front normal; theta in [0, 180] deg from +z,
 theta > 90 is transmission; phi counter-clockwise from +x seen from the front.
@@ -21,50 +22,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .checks import as_finite_array, as_unit_vectors
-
-TRANSMISSION = "transmission"
-REFLECTION = "reflection"
-SIDES = (TRANSMISSION, REFLECTION)
+from ..geometry.directions import REFLECTION, TRANSMISSION, check_side
+from .checks import as_unit_vectors
 
 DEFAULT_EQUATOR_TOL_RAD = 1e-6
-
-# theta outside [0, 180] by less than this (round-off of angle arithmetic) is accepted.
-_THETA_SLACK_DEG = 1e-9
-
-
-def _check_side(side: str) -> str:
-    if side not in SIDES:
-        raise ValueError(f"side = {side!r}, expected one of {SIDES}")
-    return side
-
-
-def unit_vectors_from_angles_deg(theta_deg, phi_deg) -> np.ndarray:
-    """Unit vectors (..., 3) in the sample frame for theta, phi in degrees (broadcast)."""
-    t = as_finite_array(theta_deg, "theta_deg")
-    p = as_finite_array(phi_deg, "phi_deg")
-    if t.size and (t.min() < -_THETA_SLACK_DEG or t.max() > 180.0 + _THETA_SLACK_DEG):
-        bad = t.ravel()[np.argmax((t.ravel() < -_THETA_SLACK_DEG) | (t.ravel() > 180 + _THETA_SLACK_DEG))]
-        raise ValueError(f"theta_deg = {bad} is outside [0, 180], expected the polar angle from +z")
-    t, p = np.broadcast_arrays(np.radians(np.clip(t, 0.0, 180.0)), np.radians(p))
-    st = np.sin(t)
-    return np.stack([st * np.cos(p), st * np.sin(p), np.cos(t)], axis=-1)
-
-
-def angles_deg_from_unit_vectors(vectors) -> tuple[np.ndarray, np.ndarray]:
-    """(theta_deg, phi_deg) of (N, 3) unit vectors; phi in [0, 360), 0 at the poles."""
-    v = as_unit_vectors(vectors)
-    rho = np.hypot(v[:, 0], v[:, 1])
-    # atan2 keeps full precision near the poles, where arccos(z) loses half the digits.
-    theta = np.degrees(np.arctan2(rho, v[:, 2]))
-    phi = np.degrees(np.arctan2(v[:, 1], v[:, 0])) % 360.0
-    phi = np.where(phi >= 360.0, 0.0, phi)  # -0.0 % 360 and round-off can give 360
-    return theta, phi
 
 
 def hemisphere_mask(vectors, side: str, equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD) -> np.ndarray:
     """Mask of the sample-frame `vectors` in the `side` hemisphere, equator band included."""
-    _check_side(side)
+    check_side(side)
     v = as_unit_vectors(vectors)
     z = v[:, 2] if side == REFLECTION else -v[:, 2]
     return z >= -np.sin(equator_tol_rad)
@@ -82,7 +48,7 @@ def to_hemisphere_frame(vectors, side: str, equator_tol_rad: float = DEFAULT_EQU
     Raises if a vector lies in the other hemisphere by more than `equator_tol_rad`;
     vectors within the tolerance of the equator are snapped onto it.
     """
-    _check_side(side)
+    check_side(side)
     v = as_unit_vectors(vectors).copy()
     if side == TRANSMISSION:
         v[:, 2] = -v[:, 2]
@@ -102,7 +68,7 @@ def to_hemisphere_frame(vectors, side: str, equator_tol_rad: float = DEFAULT_EQU
 
 def from_hemisphere_frame(local_vectors, side: str) -> np.ndarray:
     """Hemisphere-frame unit vectors -> sample frame (the inverse of to_hemisphere_frame)."""
-    _check_side(side)
+    check_side(side)
     v = as_unit_vectors(local_vectors, "local_vectors").copy()
     if side == TRANSMISSION:
         v[:, 2] = -v[:, 2]

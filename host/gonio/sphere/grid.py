@@ -12,9 +12,9 @@ import dataclasses
 
 import numpy as np
 
+from ..geometry.directions import SIDES, unit_vectors_from_angles_deg
 from .checks import as_finite_array
-from .directions import (DEFAULT_EQUATOR_TOL_RAD, SIDES, hemisphere_mask,
-                         to_hemisphere_frame, unit_vectors_from_angles_deg)
+from .directions import DEFAULT_EQUATOR_TOL_RAD, hemisphere_mask, to_hemisphere_frame
 from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere
 from .interpolate import interpolate
 from .locate import DEFAULT_BOUNDARY_TOL_RAD

@@ -10,9 +10,9 @@ import dataclasses
 
 import numpy as np
 
+from ..geometry.directions import check_side, unit_vectors_from_angles_deg
 from .checks import as_finite_array, as_sigmas
-from .directions import (DEFAULT_EQUATOR_TOL_RAD, hemisphere_mask, to_hemisphere_frame,
-                         unit_vectors_from_angles_deg, _check_side)
+from .directions import DEFAULT_EQUATOR_TOL_RAD, hemisphere_mask, to_hemisphere_frame
 from .merge import DEFAULT_MERGE_TOL_RAD, MergedDirections, merge_directions
 from .triangulation import (MIN_SEPARATION_RAD, DegenerateDirectionsError, HemisphereTriangulation,
                             triangulate_hemisphere)
@@ -53,7 +53,7 @@ def prepare_hemisphere(theta_out_deg, phi_out_deg, values, sigma, side: str, *,
     merged values are then plain means).  Raises ValueError on bad input and if the
     hemisphere holds no point.
     """
-    _check_side(side)
+    check_side(side)
     t = as_finite_array(theta_out_deg, "theta_out_deg")
     if t.ndim != 1:
         raise ValueError(f"theta_out_deg has shape {t.shape}, expected (N,)")

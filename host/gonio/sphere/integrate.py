@@ -49,9 +49,10 @@ import dataclasses
 
 import numpy as np
 
+from ..geometry.directions import REFLECTION, SIDES, TRANSMISSION
 from ..reduced import IncidenceBRTF, TauBudget
 from .checks import as_nonnegative_scalar
-from .directions import REFLECTION, SIDES, TRANSMISSION, DEFAULT_EQUATOR_TOL_RAD
+from .directions import DEFAULT_EQUATOR_TOL_RAD
 from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere
 from .triangulation import DegenerateDirectionsError
 from .merge import DEFAULT_MERGE_TOL_RAD

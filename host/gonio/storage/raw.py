@@ -23,6 +23,7 @@ reference and calibration sweeps included -- when it ends (plan_status "executed
 """
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import json
 from pathlib import Path
@@ -36,6 +37,21 @@ GROUPS = {"dark": "dark", "reference": "reference", "calibration": "calibration"
 
 class RawFileError(ValueError):
     """A file that is not a gonio raw file, or not the version this code reads."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepRecord:
+    """One sweep group as the writer stored it: its name in the file, its datasets and
+    its attributes, the values the file holds.  It reads like the file's group
+    (record["detector_raw"][()], record.attrs["axis"]), so the readers of a sweep
+    (reduce.samples.sweep_samples, reduce.dark.dark_from_sweeps) take either, and a run
+    reads what it has just measured from memory."""
+    name: str
+    datasets: dict
+    attrs: dict
+
+    def __getitem__(self, dataset: str) -> np.ndarray:
+        return self.datasets[dataset]
 
 
 class RawWriter:
@@ -67,29 +83,34 @@ class RawWriter:
         self.f.attrs["events"] = json.dumps(events)
         self.f.flush()
 
-    def add_sweep(self, group: str, sweep_dict: dict, result) -> str:
-        """Stores one sweep (a driver.acquisition.SweepResult) and flushes."""
+    def add_sweep(self, group: str, sweep_dict: dict, result) -> SweepRecord:
+        """Stores one sweep (a driver.acquisition.SweepResult) and flushes; returns it as
+        stored."""
         n = self._counts.get(group, 0)
         self._counts[group] = n + 1
         g = self.f.require_group(group).create_group(f"sweep_{n:04d}")
         s = result.stream
-        g.create_dataset("seq", data=s.seq.astype(np.uint8))
-        g.create_dataset("time_us", data=s.time_us.astype(np.int64))
-        g.create_dataset("detector_raw", data=s.fields["detector_raw"].astype(np.int32))
-        g.create_dataset("reference_raw", data=s.fields["reference_raw"].astype(np.int32))
-        g.create_dataset("position", data=s.fields["latched_position"].astype(np.int32))
-        g.create_dataset("gain_stage", data=s.flags["gain_stage"].astype(np.uint8))
-        g.create_dataset("flags", data=s.fields["gain_and_flags"].astype(np.uint8))
-        a = g.attrs
-        a["sweep"] = json.dumps(sweep_dict)
-        a["axis"], a["start"], a["end"], a["velocity"] = result.axis, result.start, result.end, result.velocity
-        a["rate_hz"], a["period_us"], a["counter"] = result.rate_hz, result.period_us, result.counter
-        a["kept"], a["decoded"], a["missing"], a["lost"] = result.kept, len(s), result.missing, s.lost
-        a["positions_before"] = json.dumps({str(k): int(v) for k, v in result.positions.items()})
-        a["rig_time_s"] = json.dumps(list(result.rig_time_s))
-        a["emergencies"] = json.dumps([e.describe() for e in result.emergencies])
+        datasets = {"seq": s.seq.astype(np.uint8),
+                    "time_us": s.time_us.astype(np.int64),
+                    "detector_raw": s.fields["detector_raw"].astype(np.int32),
+                    "reference_raw": s.fields["reference_raw"].astype(np.int32),
+                    "position": s.fields["latched_position"].astype(np.int32),
+                    "gain_stage": s.flags["gain_stage"].astype(np.uint8),
+                    "flags": s.fields["gain_and_flags"].astype(np.uint8)}
+        attrs = {"sweep": json.dumps(sweep_dict),
+                 "axis": result.axis, "start": result.start, "end": result.end, "velocity": result.velocity,
+                 "rate_hz": result.rate_hz, "period_us": result.period_us, "counter": result.counter,
+                 "kept": result.kept, "decoded": len(s), "missing": result.missing, "lost": s.lost,
+                 "positions_before": json.dumps({str(k): int(v) for k, v in result.positions.items()}),
+                 "rig_time_s": json.dumps(list(result.rig_time_s)),
+                 "emergencies": json.dumps([e.describe() for e in result.emergencies])}
+        for k, v in datasets.items():
+            v.flags.writeable = False   # the record is what the file holds: nobody changes it
+            g.create_dataset(k, data=v)
+        for k, v in attrs.items():
+            g.attrs[k] = v
         self.f.flush()
-        return g.name
+        return SweepRecord(g.name, datasets, attrs)
 
     def close(self) -> None:
         if self.f:

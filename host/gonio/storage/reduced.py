@@ -115,11 +115,3 @@ def read_reduced(path) -> ReducedRun:
         meta = json.loads(f.attrs["metadata"])
         meta["calibration"] = json.loads(f.attrs["calibration"])
         return ReducedRun(str(f.attrs["sample_name"]), incs, meta)
-
-
-def is_reduced_file(path) -> bool:
-    try:
-        with h5py.File(Path(path), "r") as f:
-            return f.attrs.get("format") == FORMAT
-    except OSError:
-        return False

@@ -1,12 +1,9 @@
-"""Samples with ground truth, and the physical rig built around one.
+"""Samples with ground truth.
 
     get_sample("aerogel")                 a built-in (see BUILTIN)
     get_sample("lambert", tau=0.8)        with its parameters (Python API)
     get_sample("mypkg.mod:MySample")      a plug-in (samples/plugin.py)
     get_sample("pabopto:a.dat,b.dat")     a tabulated sample (samples/pabopto.py)
-    make_plant("aerogel", seed=3)         the physical plant the rig runs against
-
-registry.make_rig() calls make_plant(sample, **options) with the bus's options.
 """
 from __future__ import annotations
 
@@ -29,7 +26,7 @@ BUILTIN = {
     "lamella": Lamella,
 }
 
-__all__ = ["BUILTIN", "Band", "Delta", "Ring", "Sample", "get_sample", "make_plant", "PabOptoError", "PluginError",
+__all__ = ["BUILTIN", "Band", "Delta", "Ring", "Sample", "get_sample", "PabOptoError", "PluginError",
            "Aerogel", "Clear", "Empty", "Honeycomb", "Lamella", "Lambert", "Polymer", "PluginSample", "Tabulated"]
 
 
@@ -58,12 +55,3 @@ def get_sample(spec=None, **params) -> Sample:
         return load_plugin(name)
     raise ValueError(f"unknown sample {spec!r}: expected one of {sorted(BUILTIN)}, 'module:attr' (a plug-in) "
                      f"or 'pabopto:FILE[,FILE...]' (a tabulated sample)")
-
-
-def make_plant(sample=None, seed=0, **options):
-    """The physical plant for `sample` (default: the empty holder) with the rig options
-    of options.OPTIONS; options may be strings (from a URI query)."""
-    from ..options import parse
-    from ..physical_plant import PhysicalPlant
-    opts = parse({"seed": seed, **options})
-    return PhysicalPlant(get_sample(sample), **opts)
