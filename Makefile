@@ -7,11 +7,13 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 APT_PACKAGES := clang libclang-rt-14-dev gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+# seconds of fuzzing: `make fuzz` runs long, `make test` runs the same fuzzer briefly
 FUZZ_SECONDS ?= 60
+FUZZ_SECONDS_TEST ?= 15
 # small threaded BLAS calls stall on a loaded 2-core machine (scipy Delaunay.transform: 8 s vs 16 ms)
 export OPENBLAS_NUM_THREADS := 1
 
-.PHONY: demo test venv sil firmware firmware-tests fuzz pytest deps bench bench-report docs check-docs clean
+.PHONY: demo test venv sil firmware firmware-tests fuzz fuzz-short pytest deps bench bench-report docs check-docs clean
 
 # --- set-up -------------------------------------------------------------------------------
 deps:
@@ -49,17 +51,26 @@ firmware-tests: venv
 fuzz: deps venv
 	$(MAKE) -C firmware fuzz-run FUZZ_SECONDS=$(FUZZ_SECONDS) PYTHON=$(abspath $(PY))
 
-pytest: sil
-	$(PY) -m pytest -q tests
+fuzz-short: deps venv
+	$(MAKE) -C firmware fuzz-run FUZZ_SECONDS=$(FUZZ_SECONDS_TEST) PYTHON=$(abspath $(PY))
 
+# one worker per core of this machine and CI (2); a file's tests stay on one worker, so
+# its module-scoped fixtures are made once
+PYTEST_WORKERS ?= 2
+pytest: sil
+	$(PY) -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile tests
+
+# generated from protocol/gonio.eds and protocol/emcy.toml, committed: `make docs` rewrites them
+HOST_NAMES := host/gonio/od_names.py
 check-docs: venv
 	$(PY) protocol/gen_od.py check-docs docs/protocol.md
+	$(PY) protocol/gen_od.py check-py $(HOST_NAMES)
 
-test: deps venv check-docs firmware-tests sil firmware pytest fuzz
+test: deps venv check-docs firmware-tests sil firmware pytest fuzz-short
 	@echo "make test: all suites passed"
 
 # --- benchmarks (issue 7) ------------------------------------------------------------------
-# `make bench` runs every study (bench/<study>.py -> bench/results/<name>.json and .png), then
+# `make bench` runs every study (python -m bench.<study> -> bench/results/<name>.json and .png), then
 # regenerates docs/benchmarks.md from the JSON files.  A study that fails does not stop the
 # others; make bench fails at the end naming it.  BENCH_QUICK=1 passes --quick to every
 # study (a smoke run: its figures are not the study's); BENCH_STUDIES picks a subset.
@@ -74,7 +85,7 @@ bench: sil
 	    echo "=== bench: bench/$$s.py does not exist"; failed="$$failed $$s(missing)"; continue; \
 	  fi; \
 	  echo "=== bench: $$s $(BENCH_FLAGS)"; t0=$$(date +%s); \
-	  if $(PY) bench/$$s.py $(BENCH_FLAGS); then \
+	  if $(PY) -m bench.$$s $(BENCH_FLAGS); then \
 	    echo "=== bench: $$s done in $$(( $$(date +%s) - t0 )) s"; \
 	  else \
 	    echo "=== bench: $$s FAILED (exit $$?) after $$(( $$(date +%s) - t0 )) s"; failed="$$failed $$s"; \
@@ -95,6 +106,7 @@ demo: sil
 
 docs: venv
 	$(PY) protocol/gen_od.py docs docs/protocol.md
+	$(PY) protocol/gen_od.py py $(HOST_NAMES)
 
 clean:
 	$(MAKE) -C firmware clean

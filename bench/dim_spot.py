@@ -1,4 +1,4 @@
-"""Plug-in samples for the simulator (`sample=dim_spot:Stage7`): a single smooth,
+"""Plug-in samples for the simulator (`sample=bench.dim_spot:Stage7`): a single smooth,
 narrow forward spot, bright enough to fill one gain stage and no more.
 
 The registration study needs a sharp feature that the amplifier sees at each of its

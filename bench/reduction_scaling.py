@@ -26,11 +26,11 @@ Voronoi areas are also timed with scipy's SphericalVoronoi on the mirrored set
 (REFERENCE.md 7) up to 5e4 points.
 
 Writes bench/results/reduction_scaling.json and reduction_scaling.png and prints a table.  Timings belong
-here, never in tests.  Run: .venv/bin/python bench/reduction_scaling.py [--quick]
+here, never in tests.  Run: .venv/bin/python -m bench.reduction_scaling [--quick]
 """
 from __future__ import annotations
 
-import one_blas_thread  # noqa: F401  (before numpy)
+from bench import one_blas_thread  # noqa: F401  (before numpy)
 import os
 
 import argparse
@@ -38,7 +38,7 @@ import time
 
 import numpy as np
 
-from stamp import RESULTS, write_result
+from bench.stamp import RESULTS, write_result
 
 from gonio import sphere
 from gonio.fit import fit_incidence

@@ -24,11 +24,11 @@ What is left after compensation at the high stages is the time constants' tolera
 2 v dtau, up to 8 mdeg at 20 deg/s for stage 7; the host has no way to calibrate tau at
 those stages except a feature like this one.
 
-    python bench/registration.py [--quick]   -> bench/results/registration.json, registration.png
+    python -m bench.registration [--quick]   -> bench/results/registration.json, registration.png
 """
 from __future__ import annotations
 
-import one_blas_thread  # noqa: F401  (before numpy)
+from bench import one_blas_thread  # noqa: F401  (before numpy)
 
 import argparse
 import dataclasses
@@ -38,7 +38,7 @@ import tempfile
 
 import numpy as np
 
-from stamp import REPO, RESULTS, write_result
+from bench.stamp import REPO, RESULTS, write_result
 
 from gonio.driver.acquisition import set_shutter
 from gonio.driver.axes import all_axes
@@ -60,10 +60,10 @@ RATE = 2000
 REPEATS = 4
 FEATURES = {  # name: (simulator sample, gain stage (None: auto), half-width of the sweep, deg)
     "beam": ("empty", None, 1.5),
-    "stage 4": ("dim_spot:Stage4", 4, 2.5),
-    "stage 5": ("dim_spot:Stage5", 5, 2.5),
-    "stage 6": ("dim_spot:Stage6", 6, 2.5),
-    "stage 7": ("dim_spot:Stage7", 7, 2.5),
+    "stage 4": ("bench.dim_spot:Stage4", 4, 2.5),
+    "stage 5": ("bench.dim_spot:Stage5", 5, 2.5),
+    "stage 6": ("bench.dim_spot:Stage6", 6, 2.5),
+    "stage 7": ("bench.dim_spot:Stage7", 7, 2.5),
 }
 THRESHOLD = 0.05
 

@@ -329,7 +329,7 @@ def stamp_lines(d: dict) -> list[str]:
 
 def section(name: str, script: str, number, default_title: str, path: pathlib.Path, out_dir: pathlib.Path) -> list[str]:
     head = f"## {number}. " if number is not None else "## "
-    rerun = f"`.venv/bin/python bench/{script} [--quick]`" if script else None
+    rerun = f"`.venv/bin/python -m bench.{script.removesuffix('.py')} [--quick]`" if script else None
     if not path.exists():
         return [head + default_title, "", f"**Not run yet**: no `{path.name}` in the results directory."
                 + (f" Run {rerun} or `make bench`." if rerun else ""), ""]

@@ -32,9 +32,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gonio import sphere
+from gonio.geometry import angles_deg_from_unit_vectors
 from gonio.reduced import IncidenceBRTF, TauBudget
 from gonio.sphere.directions import to_hemisphere_frame
-from gonio.geometry import theta_phi_deg
 from gonio_sim import truth
 
 CACHE = Path(__file__).resolve().parent / ".cache"
@@ -96,7 +96,7 @@ def _children(x: np.ndarray, side_rad: float, m: int) -> np.ndarray:
 
 
 def _truth(sample, theta_in, phi_in, x) -> np.ndarray:
-    t, p = theta_phi_deg(x)
+    t, p = angles_deg_from_unit_vectors(x)
     return truth.instrument_brtf(sample, theta_in, phi_in, t, p)
 
 
@@ -131,7 +131,7 @@ def test_set(sample: str, theta_in_deg: float, phi_in_deg: float = 0.0) -> TestS
 def tau_of_points(x_out, brtf, sigma, theta_in_deg: float, phi_in_deg: float) -> tuple[TauBudget, IncidenceBRTF]:
     """tau_dh of measured points by the reduction's own steps (pipeline.reduce_incidence)."""
     merged = sphere.merge_directions(np.asarray(x_out, float), np.asarray(brtf, float), np.asarray(sigma, float))
-    theta, phi = theta_phi_deg(merged.vectors)
+    theta, phi = angles_deg_from_unit_vectors(merged.vectors)
     inc = IncidenceBRTF(theta_in_deg, phi_in_deg, theta, phi, merged.values, merged.sigmas)
     inc = sphere.integrate_incidence(inc, sides=(sphere.TRANSMISSION,))
     return inc.tau, inc
@@ -142,7 +142,7 @@ def tau_value_of_points(x_out, brtf, sigma) -> tuple[float, sphere.Hemisphere]:
     and the missing-band estimate) without the Voronoi half of its budget, which costs
     most of its CPU time; same merge, same triangulation, same number as TauBudget.value."""
     merged = sphere.merge_directions(np.asarray(x_out, float), np.asarray(brtf, float), np.asarray(sigma, float))
-    theta, phi = theta_phi_deg(merged.vectors)
+    theta, phi = angles_deg_from_unit_vectors(merged.vectors)
     hemi = sphere.prepare_hemisphere(theta, phi, merged.values, merged.sigmas, sphere.TRANSMISSION)
     return sphere.hemisphere_value(hemi), hemi
 

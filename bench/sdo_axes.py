@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import time
 
-from stamp import REPO
+from bench.stamp import REPO
 
 EDS = REPO / "protocol" / "gonio.eds"
 NODE = 0x10

@@ -12,7 +12,7 @@ lobes and, at -180 deg, the straight-through beam, until the requested rig time 
 passed.  Only the sweeps and the moves between them are timed.  The sample stream (TPDO 1 and 2) is decoded
 as the demo session does, so the bus work is the real one.
 
-    python bench/sim_speed.py [--sample aerogel] [--rig-seconds 60] [--seed 0] [--repeats 3]
+    python -m bench.sim_speed [--sample aerogel] [--rig-seconds 60] [--seed 0] [--repeats 3]
 
 Each sample runs `repeats` times (fresh rig, same seed); the figure is the median.
 Prints the figures and writes bench/results/sim_speed.json and sim_speed.png.  The time spent in
@@ -20,7 +20,7 @@ the plant's convert() is measured by wrapping it (about 0.2 us of overhead per c
 """
 from __future__ import annotations
 
-import one_blas_thread  # noqa: F401  (before numpy)
+from bench import one_blas_thread  # noqa: F401  (before numpy)
 
 import argparse
 import struct
@@ -30,8 +30,8 @@ import time
 import can
 import canopen
 
-from sdo_axes import EDS, NODE, enable, home, move
-from stamp import REPO, RESULTS, write_result
+from bench.sdo_axes import EDS, NODE, enable, home, move
+from bench.stamp import REPO, RESULTS, write_result
 
 TARGET_S_PER_RIG_MINUTE = 10.0
 

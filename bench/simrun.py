@@ -40,9 +40,8 @@ def measure_and_reduce(sample: str, theta_in_deg: float, phi_in_deg: float, seed
         path = pathlib.Path(keep) if keep else pathlib.Path(tmp) / "run.h5"
         t0 = time.perf_counter()
         with Device(spec) as dev:
-            measure(dev, path, MeasureOptions(sample, [theta_in_deg], phi_in_deg, rate_hz), strategy,
-                    say=lambda *a, **k: None)
-            rig_s = dev.rig_time_s()
+            rig_s = measure(dev, path, MeasureOptions(sample, [theta_in_deg], phi_in_deg, rate_hz), strategy,
+                            say=lambda *a, **k: None).rig_time_s
         measured = {"sample": sample, "theta_in_deg": theta_in_deg, "phi_in_deg": phi_in_deg, "seed": seed,
                     "rig_s": rig_s, "measure_wall_s": time.perf_counter() - t0}
         if keep:

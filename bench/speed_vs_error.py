@@ -23,27 +23,23 @@ Targets (issue 7):
      error;
   T3 aerogel at theta_in 30 reaches |tau_dh error| <= 0.5 % in at most 60 s of rig time.
 
-    python bench/speed_vs_error.py [--quick] [--no-rig]
+    python -m bench.speed_vs_error [--quick] [--no-rig]
         -> bench/results/speed_vs_error.json, speed_vs_error.png
 """
 from __future__ import annotations
 
-import one_blas_thread  # noqa: F401  (before numpy)
+from bench import one_blas_thread  # noqa: F401  (before numpy)
 
 import argparse
 import math
 import sys
 import time
-from pathlib import Path
 
+from bench.scoring import score_look
+from bench.stamp import RESULTS, write_result
+from bench.strategy_lab import make, run_strategy
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from scoring import score_look  # noqa: E402
-from stamp import RESULTS, write_result  # noqa: E402
-from strategy_lab import make, run_strategy  # noqa: E402
-
-from gonio.scan.strategy import Look  # noqa: E402
+from gonio.scan.strategy import Look
 
 CASES = [("lambert", 0.0), ("aerogel", 0.0), ("aerogel", 30.0), ("aerogel", 60.0), ("polymer", 0.0),
          ("clear", 0.0), ("honeycomb", 30.0), ("lamella", 30.0)]
@@ -104,7 +100,7 @@ def lab_row(sample, theta_in, label, name, params, brtf=True) -> dict:
 
 
 def rig_row(sample, theta_in, label, name, params) -> dict:
-    from simrun import measure_and_reduce
+    from bench.simrun import measure_and_reduce
     strategy = make(name, dict(params))
     t0 = time.process_time()
     r = measure_and_reduce(sample, theta_in, 0.0, 1, strategy)
@@ -246,7 +242,7 @@ def _t1_cause(refine_rows, uniform_rows) -> str:
 
 def _t3_cause(refine, best) -> str:
     """Why no plan is within 0.5 % in 60 s: the rig time of the fastest one that is within, taken apart."""
-    from gonio.cli import eds_kinematics
+    from gonio.driver.kinematics import eds_kinematics
     az = eds_kinematics()[3]
     seam = az.move_time_s(330.0, az.profile_velocity_deg_s)
     first = refine["trace"][0]["rig_s"] if refine.get("trace") else refine["rig_s"]

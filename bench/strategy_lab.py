@@ -11,8 +11,8 @@ plan as the executor does.  What it does not model: lamp drift, gain errors, amp
 lag, samples lost while the amplifier settles after a gain switch -- the real runs of
 bench/speed_vs_error.py have all of them.
 
-    python bench/strategy_lab.py --sample clear --theta-in 0 --strategy refine
-    python bench/strategy_lab.py --sample aerogel --theta-in 30 --strategy uniform --param spacing_deg=4
+    python -m bench.strategy_lab --sample clear --theta-in 0 --strategy refine
+    python -m bench.strategy_lab --sample aerogel --theta-in 30 --strategy uniform --param spacing_deg=4
 
 Instrument truth is costly for smooth samples (343 kernel nodes per point), so the
 smooth part is evaluated every <= 0.1 deg along a sweep and interpolated linearly in
@@ -27,23 +27,20 @@ import dataclasses
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from gonio.cli import eds_kinematics  # noqa: E402
-from gonio.geometry import axes_for_incidence  # noqa: E402
-from gonio.reduce.pipeline import GRAZING_COS  # noqa: E402  (the reduction's cut, so the lab keeps what it keeps)
-from gonio.scan.plan import Plan, Sweep, estimate_cost, run_up_deg, validate  # noqa: E402
-from gonio.scan.standard import lag_calibration_plan  # noqa: E402
-from gonio.scan.strategies import _STRATEGIES  # noqa: E402
-from gonio.scan.strategy import Incidence, Look, Strategy  # noqa: E402
-from gonio_sim import instrument  # noqa: E402
-from gonio_sim.beam import Beam  # noqa: E402
-from gonio_sim.geometry import detector_direction_lab, pose_for_incidence, sample_to_lab  # noqa: E402
-from gonio_sim.samples import Sample, get_sample  # noqa: E402
+from gonio.driver.kinematics import eds_kinematics
+from gonio.geometry import axes_for_incidence
+from gonio.reduce.pipeline import GRAZING_COS  # the reduction's cut, so the lab keeps what it keeps
+from gonio.scan.plan import Plan, Sweep, estimate_cost, validate
+from gonio.scan.standard import lag_calibration_plan
+from gonio.scan.strategies import _STRATEGIES
+from gonio.scan.strategy import Incidence, Look, Strategy
+from gonio_sim import instrument
+from gonio_sim.beam import Beam
+from gonio_sim.geometry import detector_direction_lab, pose_for_incidence, sample_to_lab
+from gonio_sim.samples import Sample, get_sample
 
 SMOOTH_STEP_DEG = 0.1         # spacing of the smooth-part evaluations along a sweep
 
@@ -62,7 +59,7 @@ def start_positions_deg(kinematics) -> dict[int, float]:
     out below it; the sample axes are at zero."""
     last = lag_calibration_plan(180.0, 0.0).sweeps[-1]
     k = kinematics[last.axis]
-    return {1: 0.0, 2: 0.0, 3: 180.0, 4: last.end_deg - run_up_deg(k, last.velocity_deg_s)}
+    return {1: 0.0, 2: 0.0, 3: 180.0, 4: last.end_deg - k.run_up_deg(last.velocity_deg_s)}
 
 
 def sweep_positions_deg(s: Sweep) -> np.ndarray:
@@ -179,7 +176,7 @@ def run_strategy(strategy: Strategy, sample, theta_in_deg: float, phi_in_deg: fl
         acquiring += cost.acquiring_s
         for s in plan.sweeps:
             pos.update(s.fixed)
-            pos[s.axis] = s.end_deg + math.copysign(run_up_deg(kin[s.axis], s.velocity_deg_s),
+            pos[s.axis] = s.end_deg + math.copysign(kin[s.axis].run_up_deg(s.velocity_deg_s),
                                                     s.end_deg - s.start_deg)
         plans.append(plan)
         look = rig.measure(plan)
@@ -211,7 +208,7 @@ def _value(text: str):
 
 
 def main(argv=None) -> int:
-    from scoring import score_look  # bench/scoring.py
+    from bench.scoring import score_look
 
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--sample", default="clear")

@@ -21,18 +21,18 @@ something), the pulls z = error / sigma (their
 mean and rms: an honest budget has rms ~1), which budget term dominates, and the
 coverage each term alone would give.  Runs go to two worker processes.
 
-    python bench/tau_coverage.py [--seeds 100] [--samples lambert,clear] [--quick]
+    python -m bench.tau_coverage [--seeds 100] [--samples lambert,clear] [--quick]
         -> bench/results/coverage.json, coverage.png
-    python bench/tau_coverage.py --keep-raw DIR --measure-only   then   --from-raw DIR
+    python -m bench.tau_coverage --keep-raw DIR --measure-only   then   --from-raw DIR
         measure once and keep the raw files (an interrupted run resumes where it
         stopped), then reduce them, again after every change of the reduction alone
-    python bench/tau_coverage.py --first-seed 30 --seeds 70 --merge
+    python -m bench.tau_coverage --first-seed 30 --seeds 70 --merge
         seeds 30..99 added to the runs already in coverage.json (same plan and commit
         required: a result is one state of the code), then summarised together
 """
 from __future__ import annotations
 
-import one_blas_thread  # noqa: F401  (before numpy)
+from bench import one_blas_thread  # noqa: F401  (before numpy)
 
 import argparse
 import json
@@ -45,7 +45,7 @@ import time
 import numpy as np
 from scipy.stats import binomtest
 
-from stamp import REPO, RESULTS, write_result
+from bench.stamp import REPO, RESULTS, write_result
 
 SAMPLES = ("lambert", "aerogel", "polymer", "clear", "honeycomb", "lamella")
 PHI_IN = {"lamella": 90.0}
@@ -148,8 +148,8 @@ def true_incidence(path, sample: str, seed: int) -> dict:
 
 def one_run(job) -> dict:
     sample, seed, plan, raw_dir, from_raw, measure_only = job
-    from simrun import measure_and_reduce, reduce_and_score
-    from uniform_peak import UniformWithPeakRaster
+    from bench.simrun import measure_and_reduce, reduce_and_score
+    from bench.uniform_peak import UniformWithPeakRaster
 
     from gonio.scan.refine import Refine
     strategy = Refine() if plan == "refine" else UniformWithPeakRaster()

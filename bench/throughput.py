@@ -22,11 +22,11 @@ plain canopen writes to see what the bus really carries.  A coarse scan of rates
 10^5 samples each finds the edge; the highest loss-free rate is then confirmed with
 10^6 samples, and the first rate above it that loses samples is named.
 
-    python bench/throughput.py [--quick]    -> bench/results/throughput.json, throughput.png
+    python -m bench.throughput [--quick]    -> bench/results/throughput.json, throughput.png
 """
 from __future__ import annotations
 
-import one_blas_thread  # noqa: F401  (before numpy)
+from bench import one_blas_thread  # noqa: F401  (before numpy)
 
 import argparse
 import itertools
@@ -38,8 +38,8 @@ import can
 import canopen
 import numpy as np
 
-from sdo_axes import EDS, NODE, axis_obj, enable, home, move
-from stamp import REPO, RESULTS, write_result
+from bench.sdo_axes import EDS, NODE, axis_obj, enable, home, move
+from bench.stamp import REPO, RESULTS, write_result
 
 from gonio.driver.acquisition import BUS_BITRATE, BUS_SHARE, worst_case_frame_bits
 

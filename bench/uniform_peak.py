@@ -11,8 +11,9 @@ parameters.
 """
 from __future__ import annotations
 
+from gonio.scan.detector_space import reach_elevation_deg
 from gonio.scan.plan import Plan, Sweep
-from gonio.scan.strategy import Incidence, Strategy, max_elevation_deg, transmission_azimuths_deg
+from gonio.scan.strategy import Incidence, Strategy, transmission_azimuths_deg
 
 
 class UniformWithPeakRaster(Strategy):
@@ -33,7 +34,7 @@ class UniformWithPeakRaster(Strategy):
     def plan(self, inc: Incidence) -> Plan:
         fixed = ((1, inc.rotation_deg), (2, inc.swivel_deg))
         sweeps = []
-        hi = max_elevation_deg(self.velocity_deg_s)
+        hi = reach_elevation_deg(self.velocity_deg_s)
         for k, az in enumerate(transmission_azimuths_deg(inc.swivel_deg, self.spacing_deg)):
             start, end = (-hi, hi) if k % 2 == 0 else (hi, -hi)
             sweeps.append(Sweep(4, start, end, self.velocity_deg_s, self.rate_hz, "measure",

@@ -5,7 +5,12 @@ library must break the build rather than quietly shrink the test suite.
 """
 import os
 
-import pytest
+# before numpy loads: one BLAS thread, as make exports and as gonio.cli sets for itself.
+# The CLI tests call it in this interpreter, where threaded BLAS would make small calls
+# crawl on a busy few-core machine.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import pytest  # noqa: E402
 
 from .support import make_rig
 

@@ -16,7 +16,8 @@ import pytest
 from gonio.export.formats import write_export
 from gonio.fit.run_fit import fit_run, read_fit_json
 from gonio.fit.synthetic import synthetic_incidence
-from gonio.models import make_model, unit_vectors_deg
+from gonio.geometry import unit_vectors_from_angles_deg
+from gonio.models import make_model
 from gonio.reduced import ReducedRun
 from gonio.storage.reduced import read_reduced, write_reduced
 
@@ -67,9 +68,9 @@ def test_degenerate_fits_reach_files_as_finite_numbers_or_not_at_all(tmp_path, d
     _strict_json(fit_json)
     model, back, _ = read_fit_json(fit_json)
     # the two-stage model built from those fits is finite everywhere and still the data's BRTF
-    d = unit_vectors_deg(np.linspace(91, 179.9, 60), 180.0)
+    d = unit_vectors_from_angles_deg(np.linspace(91, 179.9, 60), 180.0)
     for t, a4 in TRUTH.items():
-        x_in = unit_vectors_deg(t, 0.0)
+        x_in = unit_vectors_from_angles_deg(t, 0.0)
         pred = model.brtf(x_in, d)
         true = m.brtf([0.02, 0.15, 0.8, a4, 8.0, 0.0], x_in, d)
         assert np.all(np.isfinite(pred))

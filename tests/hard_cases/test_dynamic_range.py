@@ -17,11 +17,11 @@ switches: that is a limit of the first-order lag compensation, not covered here.
 """
 import numpy as np
 
-from gonio.geometry import theta_phi_deg
+from gonio.geometry import angles_deg_from_unit_vectors
 from gonio.reduce.pipeline import _samples, brtf_points, calibrate
 from gonio.storage.raw import RawRun
 from gonio_sim import truth
-from gonio_sim.samples import make_plant
+from gonio_sim.physical_plant import make_plant
 
 from .rigrun import SweepsThroughBeam, measure_run
 
@@ -59,7 +59,7 @@ def test_no_step_at_any_gain_switch_across_seven_decades(tmp_path):
         noise = s.sigma_dark_a[m]
         lit = current > 5 * noise
         spans.append(current.max() / current[lit].min())
-        theta, phi = theta_phi_deg(x)
+        theta, phi = angles_deg_from_unit_vectors(x)
         ratio = np.full(len(brtf), np.nan)
         t = truth.instrument_brtf("clear", 0.0, 0.0, theta[lit], phi[lit])
         ratio[lit] = brtf[lit] / t

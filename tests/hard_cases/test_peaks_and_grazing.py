@@ -31,21 +31,16 @@ Where each hard case of the issue is covered:
   tests/host/test_sphere_tau.py::test_negative_values_near_the_noise_floor_keep_tau_unbiased
   (the integral, 200 noisy copies); no end-to-end version on the rig.
 """
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from bench.uniform_peak import UniformWithPeakRaster
 from gonio.reduce.pipeline import reduce_run
 from gonio.scan.refine import Refine
 from gonio.scan.uniform import Uniform
 from gonio_sim import truth
 
 from .rigrun import angle_deg, measure_run
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-from bench.uniform_peak import UniformWithPeakRaster  # noqa: E402
 
 
 def instrument_tau(sample, theta_in, n_mu=24, n_phi=48):

@@ -1,16 +1,20 @@
 """The command line: every command has --help; bad input is refused, by name, before
-anything moves; --json is machine-readable."""
+anything moves; --json is machine-readable.  The commands run in this interpreter; the
+status of the simulated rig and the measurement behind the integrate tests run as
+`python -m gonio.cli` in a fresh one, as a person would."""
 import json
 import subprocess
 import sys
 
 import pytest
 
+from ..cli_in_process import gonio
+
 COMMANDS = ["status", "home", "plan", "measure", "reduce", "lamp-stability", "integrate", "fit", "export", "plot"]
 
 
-def gonio(*args):
-    return subprocess.run([sys.executable, "-m", "gonio.cli", *args], capture_output=True, text=True, timeout=120)
+def gonio_subprocess(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "gonio.cli", *args], capture_output=True, text=True, timeout=timeout)
 
 
 @pytest.mark.parametrize("cmd", COMMANDS)
@@ -31,8 +35,7 @@ def test_every_command_has_help(cmd):
     (["export", "--format", "klems-xml", "-o", "k.xml"], "--fit fit.json"),
 ])
 def test_bad_input_is_refused_before_anything_moves(args, message, tmp_path):
-    r = subprocess.run([sys.executable, "-m", "gonio.cli", *args], capture_output=True, text=True, cwd=tmp_path,
-                       timeout=120)
+    r = gonio(*args, cwd=tmp_path)
     assert r.returncode == 2, r.stdout + r.stderr
     assert message in r.stderr, r.stderr
     assert not (tmp_path / "x.h5").exists(), "nothing may be written for refused input"
@@ -40,8 +43,7 @@ def test_bad_input_is_refused_before_anything_moves(args, message, tmp_path):
 
 def test_existing_output_is_never_overwritten(tmp_path):
     (tmp_path / "run.h5").write_bytes(b"precious")
-    r = subprocess.run([sys.executable, "-m", "gonio.cli", "measure", "--sample", "lambert", "--theta-in", "0",
-                        "-o", "run.h5"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    r = gonio("measure", "--sample", "lambert", "--theta-in", "0", "-o", "run.h5", cwd=tmp_path)
     assert r.returncode == 2 and "exists" in r.stderr
     assert (tmp_path / "run.h5").read_bytes() == b"precious"
 
@@ -55,10 +57,10 @@ def test_plan_costs_without_a_rig_as_json():
 
 
 def test_status_of_the_simulated_rig_says_it_is_simulated():
-    r = gonio("status")
+    r = gonio_subprocess("status")
     assert r.returncode == 0, r.stderr
     assert "SIMULATED RIG" in r.stderr and "gonio-fw" in r.stdout
-    d = json.loads(gonio("status", "--json").stdout)
+    d = json.loads(gonio_subprocess("status", "--json").stdout)
     assert d["simulated"] is True and d["axes"]["4"]["homed"] is False
 
 
@@ -74,8 +76,7 @@ def lambert_run(tmp_path_factory):
     plan, raw, red = d / "plan.json", d / "run_raw.h5", d / "run.h5"
     r = gonio("plan", "--strategy", "uniform", "--spacing", "30", "--theta-in", "0", "-o", str(plan))
     assert r.returncode == 0, r.stderr[-3000:]
-    r = subprocess.run([sys.executable, "-m", "gonio.cli", "measure", "--plan", str(plan), "--sample", "lambert",
-                        "-o", str(raw)], capture_output=True, text=True, timeout=600)
+    r = gonio_subprocess("measure", "--plan", str(plan), "--sample", "lambert", "-o", str(raw), timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     r = gonio("reduce", str(raw), "-o", str(red), "--json")
     assert r.returncode == 0, r.stderr[-3000:]
@@ -198,8 +199,7 @@ def _set(path, value):
 ])
 def test_a_malformed_or_impossible_plan_is_refused_before_anything_moves(edit, message, tmp_path):
     name = _edited_plan(tmp_path, edit)
-    r = subprocess.run([sys.executable, "-m", "gonio.cli", "measure", "--plan", name, "--sample", "lambert",
-                        "-o", "x.h5"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    r = gonio("measure", "--plan", name, "--sample", "lambert", "-o", "x.h5", cwd=tmp_path)
     assert r.returncode == 2, r.stdout + r.stderr
     assert message in r.stderr, r.stderr
     assert "homed" not in r.stderr and not (tmp_path / "x.h5").exists(), "nothing moved, nothing written"
@@ -221,9 +221,8 @@ def test_rate_is_the_strategys_and_the_calibration_keeps_its_own(tmp_path):
     # Sigma 9 % uncertain and tau_dh 12 % low at 50 samples/s, before the calibration plans
     # kept their own rate
     raw = tmp_path / "slow.h5"
-    r = subprocess.run([sys.executable, "-m", "gonio.cli", "measure", "--sample", "lambert", "--theta-in", "0",
-                        "--strategy", "uniform", "--spacing", "30", "--rate", "100", "-o", str(raw)],
-                       capture_output=True, text=True, timeout=600)
+    r = gonio("measure", "--sample", "lambert", "--theta-in", "0", "--strategy", "uniform", "--spacing", "30",
+              "--rate", "100", "-o", str(raw))
     assert r.returncode == 0, r.stderr[-3000:]
     import h5py
     with h5py.File(raw) as f:

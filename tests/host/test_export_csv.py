@@ -5,8 +5,9 @@ import numpy as np
 
 from gonio.export.csv_points import COLUMNS, write_csv
 from gonio.export.direction_list import write_direction_list
+from gonio.geometry import unit_vectors_from_angles_deg
+from gonio.models import make_model
 from gonio.models.adaptive import achieved_error, adapt
-from gonio.models import make_model, unit_vectors_deg
 from gonio.reduced import IncidenceBRTF, ReducedRun
 
 
@@ -24,7 +25,7 @@ def test_csv_has_one_row_per_point_with_units_in_the_header(tmp_path):
 
 
 def test_direction_list_round_trips_the_directions(tmp_path):
-    x_in = unit_vectors_deg(20.0, 0.0)
+    x_in = unit_vectors_from_angles_deg(20.0, 0.0)
     f = lambda d: make_model("gauss").brtf([1.0, 5.0, 0.0], x_in, d) + 0.02
     disc = adapt(f, "transmission", 0.02, peak_directions=-x_in)
     err = achieved_error(disc, f)
@@ -35,7 +36,7 @@ def test_direction_list_round_trips_the_directions(tmp_path):
     data = np.array([[float(v) for v in ln.split()] for ln in lines[header + 1:]])
     assert data.shape == (disc.n_directions, 3)
     assert np.all(data[:, 0] >= 90.0)
-    assert np.allclose(data[:, 2], f(unit_vectors_deg(data[:, 0], data[:, 1])), rtol=1e-6, atol=1e-9)
+    assert np.allclose(data[:, 2], f(unit_vectors_from_angles_deg(data[:, 0], data[:, 1])), rtol=1e-6, atol=1e-9)
 
 
 def test_direction_list_export_reports_its_error_curve_and_a_depth_beyond_the_cap(tmp_path):

@@ -10,7 +10,7 @@ from gonio.export import klems_basis as kb
 from gonio.export.klems_xml import model_hemispherical_at_patches, write_klems_xml
 from gonio.export.radiance_tools import check_bsdf, direct_hemispherical
 from gonio.fit.conservation import hemispherical
-from gonio.models import unit_vectors_deg
+from gonio.geometry import unit_vectors_from_angles_deg
 from gonio.models.examples import aerogel_like
 
 from .test_export_radiance_cal import render_through_window
@@ -82,8 +82,8 @@ def test_matrix_is_the_patch_average_of_the_model(klems):
 def test_bsdf_material_renders_the_matrix_through_rtrace(klems, tmp_path):
     model, path, result = klems
     material = f"void BSDF sample_mat\n6 0 {path} 0 1 0 .\n0\n0\n"
-    x_in = unit_vectors_deg(40.0, 30.0)
-    outs = unit_vectors_deg([170.0, 150.0, 135.0, 120.0, 100.0], [200.0, 215.0, 210.0, 250.0, 190.0])
+    x_in = unit_vectors_from_angles_deg(40.0, 30.0)
+    outs = unit_vectors_from_angles_deg([170.0, 150.0, 135.0, 120.0, 100.0], [200.0, 215.0, 210.0, 250.0, 190.0])
     got, stderr = render_through_window(tmp_path, material, x_in, outs)
     # the matrix element of the patches the directions fall in (incident: basis b = x_in (1,-1,1))
     def patch(b):

@@ -6,14 +6,15 @@ import pytest
 
 from gonio.export.radiance_cal import write_radiance_cal
 from gonio.export.radiance_tools import run_tool
-from gonio.models import make_model, unit_vectors_deg
+from gonio.geometry import unit_vectors_from_angles_deg
+from gonio.models import make_model
 from gonio.models.examples import aerogel_like, two_stage_from
 from gonio.models.two_stage import ParameterCurve, SideModel
 
 
 def random_dirs(n, rng, theta_lo=0.0, theta_hi=180.0):
     z = rng.uniform(np.cos(np.radians(theta_hi)), np.cos(np.radians(theta_lo)), n)
-    return unit_vectors_deg(np.degrees(np.arccos(z)), rng.uniform(0, 360, n))
+    return unit_vectors_from_angles_deg(np.degrees(np.arccos(z)), rng.uniform(0, 360, n))
 
 
 def rcalc(cal, expr, rows):
@@ -143,8 +144,8 @@ def test_brtdfunc_scene_renders_the_model_through_rtrace(tmp_path):
     write_radiance_cal(model, tmp_path / "model.cal")
     material = ("void BRTDfunc sample_mat\n10 0 0 0 0 0 0 gonio_brtd gonio_brtd gonio_brtd model.cal\n0\n"
                 "9 0 0 0 0 0 0 0 0 0\n")
-    x_in = unit_vectors_deg(40.0, 30.0)
-    outs = unit_vectors_deg([170.0, 150.0, 135.0, 120.0, 100.0], [200.0, 215.0, 210.0, 250.0, 190.0])
+    x_in = unit_vectors_from_angles_deg(40.0, 30.0)
+    outs = unit_vectors_from_angles_deg([170.0, 150.0, 135.0, 120.0, 100.0], [200.0, 215.0, 210.0, 250.0, 190.0])
     got, stderr = render_through_window(tmp_path, material, x_in, outs)
     want = model.brtf(x_in, outs)
     print("BRTDfunc through rtrace / model:", np.round(got / want, 7))

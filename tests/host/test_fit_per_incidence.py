@@ -7,7 +7,8 @@ import pytest
 
 from gonio.fit.per_incidence import fit_incidence
 from gonio.fit.synthetic import sweep_directions, synthetic_incidence
-from gonio.models import make_model, unit_vectors_deg
+from gonio.geometry import unit_vectors_from_angles_deg
+from gonio.models import make_model
 from gonio.reduced import IncidenceBRTF
 
 TRUTH_30 = np.array([-0.0565344, 0.141663, 0.339184, 0.0539735, 0.559945, 0.210011])  # aerogel, 30 deg
@@ -94,8 +95,8 @@ def test_a_lobe_at_the_normal_converges_and_reports_the_correlation_with_the_cos
     corr = f.correlation()
     assert np.max(np.abs(corr - np.diag(np.diag(corr)))) > 0.9   # the degeneracy is visible
     # the model itself is recovered even where the split between the terms is uncertain
-    d = unit_vectors_deg(np.linspace(91, 179, 50), 0.0)
-    x_in = unit_vectors_deg(0.0, 0.0)
+    d = unit_vectors_from_angles_deg(np.linspace(91, 179, 50), 0.0)
+    x_in = unit_vectors_from_angles_deg(0.0, 0.0)
     assert np.allclose(m.brtf(f.params, x_in, d), m.brtf(truth, x_in, d), atol=5e-3)
 
 

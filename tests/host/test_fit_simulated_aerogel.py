@@ -14,8 +14,6 @@ lower --rate makes this run's reduction worse (gain-stage steps, tau_dh low), wh
 not what this test is about."""
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -23,12 +21,13 @@ import pytest
 from gonio.fit.run_fit import read_fit_json
 from gonio.storage.reduced import read_reduced
 
+from .. import cli_in_process
+
 THETAS = (0.0, 30.0, 60.0)
 
 
 def gonio(*args, cwd):
-    r = subprocess.run([sys.executable, "-m", "gonio.cli", *args], capture_output=True, text=True, cwd=cwd,
-                       timeout=900)
+    r = cli_in_process.gonio(*args, cwd=cwd)
     assert r.returncode == 0, r.stderr[-3000:]
     return r
 

@@ -9,7 +9,8 @@ from gonio.fit.conservation import check_abbe, check_energy, check_negativity, h
 from gonio.fit.run_fit import fit_run, read_fit_json
 from gonio.fit.synthetic import synthetic_run
 from gonio.fit.two_stage import fit_parameter_curve
-from gonio.models import make_model, unit_vectors_deg
+from gonio.geometry import unit_vectors_from_angles_deg
+from gonio.models import make_model
 from gonio.models.two_stage import ParameterCurve, SideModel, TwoStageModel
 
 
@@ -33,10 +34,10 @@ def aerogel_fit():
 
 def test_two_stage_model_predicts_unmeasured_incidences(aerogel_fit):
     truth, _, rf = aerogel_fit
-    d = unit_vectors_deg(*np.meshgrid(np.linspace(91, 179, 45), np.linspace(0, 180, 19)))
+    d = unit_vectors_from_angles_deg(*np.meshgrid(np.linspace(91, 179, 45), np.linspace(0, 180, 19)))
     d = d.reshape(-1, 3)
     for theta_in in (5.0, 25.0, 45.0, 65.0):
-        x_in = unit_vectors_deg(theta_in, 0.0)
+        x_in = unit_vectors_from_angles_deg(theta_in, 0.0)
         fitted, true = rf.model.brtf(x_in, d), truth.brtf(x_in, d)
         assert np.max(np.abs(fitted - true)) < 0.01 * np.max(true)
         tau_fit = hemispherical(rf.model, "transmission", theta_in)[0]
@@ -58,9 +59,9 @@ def test_fit_json_round_trip_gives_the_same_model(aerogel_fit, tmp_path):
     doc = json.loads(text)
     assert doc["format"] == "gonio-fit" and len(doc["incidences"]) == len(run.incidences)
     model, fits, _ = read_fit_json(path)
-    d = unit_vectors_deg(np.linspace(0.5, 179.5, 200), np.linspace(0, 350, 200))
+    d = unit_vectors_from_angles_deg(np.linspace(0.5, 179.5, 200), np.linspace(0, 350, 200))
     for theta_in in (0.0, 33.0, 80.0):
-        x_in = unit_vectors_deg(theta_in, 40.0)
+        x_in = unit_vectors_from_angles_deg(theta_in, 40.0)
         assert np.array_equal(model.brtf(x_in, d), rf.model.brtf(x_in, d))
     for a, b in zip(fits, rf.fits):
         assert np.array_equal(a.params, b.params) and a.sigma == b.sigma
@@ -77,10 +78,10 @@ def test_measured_run_summary_compares_the_model_with_each_incidence(aerogel_fit
 def test_back_incidence_follows_from_reciprocity_and_back_reflection_is_zero():
     m = two_stage("cosgauss", AEROGEL_LIKE)
     rng = np.random.default_rng(1)
-    a = unit_vectors_deg(rng.uniform(0, 89, 100), rng.uniform(0, 360, 100))        # front
-    b = unit_vectors_deg(rng.uniform(91, 180, 100), rng.uniform(0, 360, 100))      # back
+    a = unit_vectors_from_angles_deg(rng.uniform(0, 89, 100), rng.uniform(0, 360, 100))        # front
+    b = unit_vectors_from_angles_deg(rng.uniform(91, 180, 100), rng.uniform(0, 360, 100))      # back
     assert np.array_equal(m.brtf(b, a), m.brtf(a, b))
-    assert np.all(m.brtf(b, unit_vectors_deg(rng.uniform(91, 180, 100), 0.0)) == 0.0)
+    assert np.all(m.brtf(b, unit_vectors_from_angles_deg(rng.uniform(91, 180, 100), 0.0)) == 0.0)
     assert np.all(m.brtf(a, a) == 0.0)                 # no reflection part fitted
 
 

@@ -4,11 +4,12 @@ directions than a uniform subdivision of the same accuracy."""
 import numpy as np
 import pytest
 
-from gonio.models import make_model, unit_vectors_deg
+from gonio.geometry import unit_vectors_from_angles_deg
+from gonio.models import make_model
 from gonio.models.adaptive import (achieved_error, adapt, error_curve, interpolate, tensor_tree_depth,
                                    tensor_tree_depth_needed, uniform)
 
-X_IN = unit_vectors_deg(30.0, 0.0)
+X_IN = unit_vectors_from_angles_deg(30.0, 0.0)
 COSGAUSS_30 = [0.01, 0.16, 0.567, 0.0567, 1.333, 0.054]
 
 
@@ -53,7 +54,7 @@ def test_a_two_degree_lobe_is_found_through_its_axis_and_resolved():
 def test_refinement_front_has_no_octahedral_corners():
     # a lobe at the normal is rotationally symmetric: the radius of the refined region may
     # not depend on the azimuth the way an octahedron's square outline would
-    x_in = unit_vectors_deg(0.0, 0.0)
+    x_in = unit_vectors_from_angles_deg(0.0, 0.0)
     f = lambda d: make_model("gauss").brtf([1.0, 8.0, 0.0], x_in, d)
     disc = adapt(f, "transmission", 0.01)
     fine = disc.levels == disc.levels.max()

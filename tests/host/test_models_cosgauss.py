@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from gonio.export.radiance_tools import run_tool
-from gonio.models import make_model, unit_vectors_deg
+from gonio.geometry import unit_vectors_from_angles_deg
+from gonio.models import make_model
 
 # appendix B.2, verbatim apart from the RCS header comment
 B2_FUNCTION_FILE = """
@@ -88,10 +89,10 @@ def test_cosgauss_lobe_axis_is_tilted_by_ten_times_a6_degrees_in_the_plane_of_in
 def test_cosgauss_lobe_is_cut_off_at_ninety_degrees_from_its_axis():
     m = make_model("cosgauss")
     p = [0.0, 0.0, 1.0, 1.0, 1e-4, -1.5]          # a nearly flat lobe shows the cut
-    axis = unit_vectors_deg(180.0 - 25.0, 180.0)   # theta_in 40 tilted by -15 deg
+    axis = unit_vectors_from_angles_deg(180.0 - 25.0, 180.0)   # theta_in 40 tilted by -15 deg
     perp = np.cross(axis, [0.0, 1.0, 0.0])
     perp /= np.linalg.norm(perp)
-    x_in = unit_vectors_deg(40.0, 0.0)
+    x_in = unit_vectors_from_angles_deg(40.0, 0.0)
     for angle, expected in ((89.9, np.exp(-1e-3 * (89.9 / 90) ** 2)), (90.1, 0.0)):
         a = np.radians(angle)
         d = np.cos(a) * axis + np.sin(a) * perp

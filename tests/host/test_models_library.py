@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from gonio.models import make_model, unit_vectors_deg
+from gonio.geometry import unit_vectors_from_angles_deg
+from gonio.models import make_model
 from gonio.models.quadrature import integrate_projected, model_hemispherical
 
 
@@ -12,14 +13,14 @@ def random_transmission_directions(n, seed=0):
     rng = np.random.default_rng(seed)
     theta = 90.0 + 90.0 * rng.uniform(0.001, 1.0, n)
     phi = rng.uniform(0.0, 360.0, n)
-    return theta, phi, unit_vectors_deg(theta, phi)
+    return theta, phi, unit_vectors_from_angles_deg(theta, phi)
 
 
 def test_trans_is_equation_a6_with_the_angle_to_the_forward_direction():
     a5, a6, a7 = 0.15, 0.8, 0.6
     theta_in, phi_in = 35.0, 70.0
     t, p, x_out = random_transmission_directions(2000)
-    x_in = unit_vectors_deg(theta_in, phi_in)
+    x_in = unit_vectors_from_angles_deg(theta_in, phi_in)
     cos_s = x_out @ (-x_in)
     cos_in, cos_out = np.cos(np.radians(theta_in)), -np.cos(np.radians(t))
     expected = a6 * (1 - a7) / np.pi + a6 * a7 * np.exp((2 * cos_s - 2) / a5 ** 2) / (
@@ -30,13 +31,13 @@ def test_trans_is_equation_a6_with_the_angle_to_the_forward_direction():
 
 def test_trans_lobe_integrates_to_about_its_specular_fraction_at_normal_incidence():
     # for a narrow lobe at theta_in = 0 the lobe part carries ~ a6 a7 (Radiance's normalisation)
-    tau, err = model_hemispherical(make_model("trans"), [0.05, 0.9, 0.5], unit_vectors_deg(0.0, 0.0))
+    tau, err = model_hemispherical(make_model("trans"), [0.05, 0.9, 0.5], unit_vectors_from_angles_deg(0.0, 0.0))
     assert tau == pytest.approx(0.9 * 0.5 + 0.9 * 0.5 * 1.0, rel=2e-3)
     assert err < 1e-5
 
 
 def test_lambert_tau_is_its_hemispherical_fraction():
-    tau, _ = model_hemispherical(make_model("lambert"), [0.37], unit_vectors_deg(50.0, 10.0))
+    tau, _ = model_hemispherical(make_model("lambert"), [0.37], unit_vectors_from_angles_deg(50.0, 10.0))
     assert tau == pytest.approx(0.37, rel=1e-12)   # no lobe: nodes about the normal, exact
 
 
@@ -63,7 +64,7 @@ def test_quadrature_resolves_a_narrow_gaussian_lobe(width_deg, theta_in):
         return 10.0 * np.exp(-0.5 * (beta / w) ** 2) * max(c, 0.0) * np.sin(beta)
 
     ref, _ = integrate.dblquad(f, 0.0, min(12 * w, np.pi), 0.0, 2 * np.pi, epsabs=1e-12, epsrel=1e-10)
-    got, err = model_hemispherical(m, p, unit_vectors_deg(theta_in, 0.0))
+    got, err = model_hemispherical(m, p, unit_vectors_from_angles_deg(theta_in, 0.0))
     assert got == pytest.approx(ref, rel=1e-5)
 
 
@@ -83,7 +84,7 @@ def test_cosine_power_sum_and_real_exponents_follow_their_formulas():
     assert np.allclose(got, 0.1 - 0.2 * c + 0.3 * c ** 2 + 0.05 * c ** 3, rtol=1e-12)
     got = make_model("cospowreal").brtf_deg([0.2, 0.7, 0.5, 12.5], 20.0, 0.0, t, p)
     assert np.allclose(got, 0.2 * c ** 0.7 + 0.5 * c ** 12.5, rtol=1e-12)
-    x_in = unit_vectors_deg(20.0, 0.0)
+    x_in = unit_vectors_from_angles_deg(20.0, 0.0)
     cs = np.clip(x_out @ (-x_in), 0, 1)
     got = make_model("cospow2_scatter").brtf([0.1, 0.0, 1.0], x_in, x_out)
     assert np.allclose(got, 0.1 + cs ** 2, rtol=1e-12)

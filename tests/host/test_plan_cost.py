@@ -2,10 +2,10 @@
 against the rig time the simulated controller actually takes for it."""
 import pytest
 
-from gonio.cli import eds_kinematics
 from gonio.driver.axes import all_axes
 from gonio.driver.bus_uri import parse_bus_uri
 from gonio.driver.device import Device
+from gonio.driver.kinematics import eds_kinematics
 from gonio.execute import Executor
 from gonio.scan.plan import Plan, Sweep, estimate_cost
 from gonio.storage.raw import RawRun, RawWriter

@@ -53,6 +53,22 @@ def test_a_lone_incidence_or_one_in_another_plane_gets_none_not_zero():
     assert slope_per_deg(incs, 0, "rho") is None
 
 
+def test_the_reduction_warns_of_the_incidences_without_a_pointing_term():
+    from types import SimpleNamespace
+
+    from gonio.reduce.pipeline import reduction_warnings
+    from gonio.reduced import ReducedRun
+    incs = with_pointing_terms([_inc(30.0, 0.0, 0.40), _inc(45.0, 90.0, 0.35), _inc(60.0, 90.0, 0.3)], 0.0125)
+    cal = SimpleNamespace(warnings=["from the calibration"], lamp_stability=SimpleNamespace(pointing_rms_deg=0.0125))
+    first, lonely = reduction_warnings(ReducedRun("s", incs, {}), cal)
+    assert first == "from the calibration"
+    assert lonely.startswith("theta_in 30 deg: no neighbouring incidence (same phi_in), so sigma has no "
+                             "lamp-pointing term (|d tau_dh / d theta_in| x 0.0125 deg rms)")
+    # a rig whose beam does not wander has no term to leave out
+    cal.lamp_stability.pointing_rms_deg = 0.0
+    assert reduction_warnings(ReducedRun("s", incs, {}), cal) == ["from the calibration"]
+
+
 def test_coarse_incidences_see_only_the_secant_of_a_lamellas_steep_start():
     # the documented limit: 15 deg apart, a lamella's slope at normal incidence comes out 4x low
     local = (truth.tau_dh("lamella", 0.02, 90.0) - truth.tau_dh("lamella", 0.0, 90.0)) / 0.02

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gonio.reduced import IncidenceBRTF, ReducedRun, TauBudget
-from gonio.scan.plan import Plan, Sweep
+from gonio.scan.plan import Plan, PlanError, Sweep
 from gonio.storage.raw import RawFileError, RawRun, RawWriter
 from gonio.storage.reduced import ReducedFileError, read_reduced, write_reduced
 from gonio.stream import DecodedStream
@@ -87,3 +87,42 @@ def test_plan_json_round_trip():
     assert q.sweeps == p.sweeps and q.incidences == p.incidences and q.parameters == p.parameters
     with pytest.raises(ValueError, match="gonio-plan/1"):
         Plan.from_json('{"format": "other"}')
+
+
+def _plan_dict():
+    return json.loads(Plan([Sweep(4, -88.0, 88.0, 20.0, 500, fixed_deg=((1, 0.0), (2, 30.0)), incidence=0),
+                            Sweep(4, 88.0, -88.0, 20.0, 500, fixed_deg=((1, 0.0), (2, 30.0)), incidence=0)],
+                           [(30.0, 0.0)], "test").to_json())
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d["sweeps"][1].update(gain_stage=9), "p.json: sweep 1: gain stage 9: expected 0..7"),
+    (lambda d: d["sweeps"][0].update(speed=9), "p.json: sweep 0 has unknown fields ['speed']"),
+    (lambda d: d["sweeps"][1].pop("axis"), "p.json: sweep 1 lacks ['axis']"),
+    (lambda d: d["sweeps"].__setitem__(0, 7), "p.json: sweep 0 is 7, not an object"),
+    (lambda d: d.update(sweeps=[]), "p.json: 'sweeps' is []; expected a list of sweeps"),
+    (lambda d: d.update(incidences=[[0, 0, 1]]), "p.json: 'incidences' is [[0, 0, 1]]; expected a list of "
+                                                 "[theta_in, phi_in] pairs in degrees"),
+    (lambda d: d.update(format="gonio-plan/0"), "p.json: format 'gonio-plan/0', expected 'gonio-plan/1'"),
+])
+def test_a_malformed_plan_file_is_refused_naming_the_file_the_sweep_and_what_is_wrong(edit, message, tmp_path):
+    d = _plan_dict()
+    edit(d)
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps(d))
+    with pytest.raises(PlanError) as err:
+        Plan.load(path)
+    assert str(err.value).startswith(f"{tmp_path}/{message}"), str(err.value)
+
+
+def test_a_plan_file_that_is_no_json_or_no_text_is_refused_naming_it(tmp_path):
+    (tmp_path / "p.json").write_text('{"format": "gonio-plan/1", "sweeps": [')
+    with pytest.raises(PlanError, match=r"p.json: not JSON \(.*\); a plan is the JSON that `gonio plan"):
+        Plan.load(tmp_path / "p.json")
+    (tmp_path / "p.bin").write_bytes(b"\xff\xfe\x00plan")
+    with pytest.raises(PlanError, match=r"p.bin: cannot read it as a text file"):
+        Plan.load(tmp_path / "p.bin")
+    with pytest.raises(PlanError, match=r"missing.json: cannot read it as a text file"):
+        Plan.load(tmp_path / "missing.json")
+    with pytest.raises(PlanError, match=r"^plan: format 'list', expected 'gonio-plan/1'"):
+        Plan.from_json("[1, 2]")

@@ -8,24 +8,17 @@ refine finds a delta-like peak that uniform scanning misses and integrates it, s
 on smooth samples without overspending, and plans deterministically from its data.
 The end-to-end run through the firmware is in tests/integration/test_refine_on_rig.py.
 """
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-BENCH = Path(__file__).resolve().parents[2] / "bench"
-sys.path.insert(0, str(BENCH))
-
-from scoring import score_look  # noqa: E402
-from strategy_lab import incidence, run_strategy  # noqa: E402
-
-from gonio.cli import eds_kinematics  # noqa: E402
-from gonio.geometry.frames import exit_direction  # noqa: E402
-from gonio.scan.adaptive1995 import Adaptive1995  # noqa: E402
-from gonio.scan.plan import validate  # noqa: E402
-from gonio.scan.refine import Refine  # noqa: E402
-from gonio.scan.uniform import Uniform  # noqa: E402
+from bench.scoring import score_look
+from bench.strategy_lab import incidence, run_strategy
+from gonio.driver.kinematics import eds_kinematics
+from gonio.geometry.frames import exit_direction
+from gonio.scan.adaptive1995 import Adaptive1995
+from gonio.scan.plan import validate
+from gonio.scan.refine import Refine
+from gonio.scan.uniform import Uniform
 
 
 def _exit_directions(plan, inc):

@@ -70,6 +70,36 @@ def test_a_fatal_emergency_fails_the_wait_it_arrives_in(device):
     assert "EMCY 0x9000 (safety interlock open)" in msg and "while waiting for the end of sweep" in msg, msg
 
 
+def _deliver_as_the_device(device, at_s: float, can_id: int, data: bytes) -> list[float]:
+    """Has the simulated bus hand `data` on `can_id` to the host as if the device had sent
+    it, right after the device's first frame at rig time at_s or later; returns the list
+    that then holds the rig time it went at."""
+    bus, sent = device.network.bus, []
+
+    def after(ts: float, cid: int, d: bytes) -> None:
+        if not sent and ts >= at_s:
+            sent.append(ts)
+            bus._on_frame(ts, can_id, data)   # where the bus queues what the rig delivers
+    device.simulated_rig.add_listener(after)
+    return sent
+
+
+def test_an_absent_adc_fails_the_wait_it_arrives_in_naming_it(device):
+    _homed_elevation(device)
+    rig = device.simulated_rig
+    # The SIL's ADC is ideal: it never reports a fault to the core, so the emergency the
+    # firmware sends for an absent ADC (firmware/tests/test_services.c: code 0x5010, error
+    # register 0x01, no manufacturer bytes) is put on the simulated bus 2 s into the sweep.
+    emcy = bytes([0x10, 0x50, 0x01, 0, 0, 0, 0, 0])
+    sent = _deliver_as_the_device(device, rig.now_us / 1e6 + 2.0, 0x080 + device.node_id, emcy)
+    scale = float(device.scales[4])
+    with pytest.raises(DeviceError) as e:
+        run_sweep(device, 4, round(-50 * scale), round(50 * scale), round(5 * scale), 200)   # 20 s
+    msg = str(e.value)
+    assert sent, "the emergency was not delivered"
+    assert "EMCY 0x5010 (ADC not answering)" in msg and "while waiting for the end of sweep" in msg, msg
+
+
 def test_an_ordinary_run_is_not_disturbed_by_the_watch(device):
     a = _homed_elevation(device)
     scale = float(device.scales[4])

@@ -6,17 +6,15 @@ command's helpers were lost once in an edit, and nothing noticed: this is the te
 that would have.)"""
 import json
 import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import h5py
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "hard_cases"))
-from rigrun import SweepsThroughBeam, measure_run  # noqa: E402
+from gonio.reduce.lamp_stability import LampStability
+from gonio.reduce.lamp_stability_from_raw import raster_pair
+from gonio_sim.lamp import Lamp
 
-from gonio.reduce.lamp_stability import LampStability, raster_pair  # noqa: E402
-from gonio_sim.lamp import Lamp  # noqa: E402
+from ..cli_in_process import gonio
+from ..hard_cases.rigrun import SweepsThroughBeam, measure_run
 
 
 def _epochs_of_the_rasters(path, seed, interval_s):
@@ -47,9 +45,7 @@ def test_the_jump_rate_and_change_come_from_the_runs_whose_rasters_disagree(tmp_
             shutil.copy(src, files[-1])
     (tmp_path / "broken.h5").write_bytes(b"not an HDF5 file")
     out = tmp_path / "lamp.json"
-    r = subprocess.run([sys.executable, "-m", "gonio.cli", "lamp-stability", *map(str, files),
-                        str(tmp_path / "broken.h5"), "-o", str(out), "--json"],
-                       capture_output=True, text=True, timeout=600)
+    r = gonio("lamp-stability", *map(str, files), str(tmp_path / "broken.h5"), "-o", str(out), "--json")
     assert r.returncode == 0, r.stdout + r.stderr
     report = json.loads(r.stdout)
     assert list(report["skipped"]) == [str(tmp_path / "broken.h5")]
@@ -57,9 +53,8 @@ def test_the_jump_rate_and_change_come_from_the_runs_whose_rasters_disagree(tmp_
     assert (st.runs, st.runs_with_jump) == (10, 5)
     assert st.jump_rate_per_s > 0 and abs(st.change_rms_rel - abs(p_jumpy.change)) < 0.5 * abs(p_jumpy.change)
 
-    reduced = subprocess.run([sys.executable, "-m", "gonio.cli", "reduce", str(jumpy), "-o",
-                              str(tmp_path / "jumpy-reduced.h5"), "--lamp-stability", str(out), "--json"],
-                             capture_output=True, text=True, timeout=600)
+    reduced = gonio("reduce", str(jumpy), "-o", str(tmp_path / "jumpy-reduced.h5"), "--lamp-stability", str(out),
+                    "--json")
     assert reduced.returncode == 0, reduced.stdout + reduced.stderr
     assert json.loads(reduced.stdout)["calibration"]["lamp_stability"]["runs"] == 10
     assert not any("lamp constants" in w for w in json.loads(reduced.stdout)["warnings"])
@@ -71,9 +66,7 @@ def test_the_jump_rate_and_change_come_from_the_runs_whose_rasters_disagree(tmp_
     with h5py.File(hardware, "a") as f:
         f.attrs["rig"] = "hardware"
     for extra, warned in (([], True), (["--lamp-stability", str(out)], False)):
-        r = subprocess.run([sys.executable, "-m", "gonio.cli", "reduce", str(hardware), "-o",
-                            str(tmp_path / "hardware-reduced.h5"), *extra, "--json"],
-                           capture_output=True, text=True, timeout=600)
+        r = gonio("reduce", str(hardware), "-o", str(tmp_path / "hardware-reduced.h5"), *extra, "--json")
         assert r.returncode == 0, r.stdout + r.stderr
         w = [x for x in json.loads(r.stdout)["warnings"] if "lamp constants" in x]
         assert (len(w) == 1 and "simulated rig's lamp constants" in w[0] and "gonio lamp-stability" in w[0]) == warned, w

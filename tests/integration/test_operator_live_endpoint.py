@@ -14,7 +14,7 @@ import pytest
 
 from gonio.driver.bus_uri import parse_bus_uri
 from gonio.driver.device import DeviceError
-from gonio.measure import Operator
+from gonio.driver.operator import Operator
 
 
 def _device(uri: str):

@@ -3,24 +3,21 @@ does not know move the beam by ~0.02 deg (gonio_sim.lamp).  The simulator knows 
 they happened; the host's check must tell an attempt with a jump from one without, and
 a raster the jump split must come out right once the block has re-measured the peak."""
 import json
-import sys
-from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "hard_cases"))
-from rigrun import SweepsThroughBeam, measure_run  # noqa: E402
+from gonio.driver.bus_uri import parse_bus_uri
+from gonio.driver.device import Device
+from gonio.measure import MeasureOptions, measure
+from gonio.reduce.pipeline import reduce_run
+from gonio.scan import peak_block
+from gonio.scan.refine import Refine
+from gonio_sim import truth
+from gonio_sim.lamp import Lamp
 
-from gonio.driver.bus_uri import parse_bus_uri  # noqa: E402
-from gonio.driver.device import Device  # noqa: E402
-from gonio.measure import MeasureOptions, measure  # noqa: E402
-from gonio.reduce.pipeline import reduce_run  # noqa: E402
-from gonio.scan import peak_block  # noqa: E402
-from gonio.scan.refine import Refine  # noqa: E402
-from gonio_sim import truth  # noqa: E402
-from gonio_sim.lamp import Lamp  # noqa: E402
+from ..hard_cases.rigrun import SweepsThroughBeam, measure_run
 
 
 def attempt_windows(path):

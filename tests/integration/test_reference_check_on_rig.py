@@ -4,18 +4,15 @@ integral of two beams, was 0.2 % off, and the closing reference's disagreement m
 run's sigma 2.7e-3 (bench/results/coverage.json before the check).  With the check the
 raster runs again, the reduction takes the second, and tau_dh is right to 1e-4."""
 import json
-import sys
-from pathlib import Path
 
 import h5py
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "hard_cases"))
-from rigrun import measure_run  # noqa: E402
+from gonio.reduce.pipeline import reduce_run
+from gonio.scan.uniform import Uniform
+from gonio_sim import truth
+from gonio_sim.lamp import Lamp
 
-from gonio.reduce.pipeline import reduce_run  # noqa: E402
-from gonio.scan.uniform import Uniform  # noqa: E402
-from gonio_sim import truth  # noqa: E402
-from gonio_sim.lamp import Lamp  # noqa: E402
+from ..hard_cases.rigrun import measure_run
 
 
 def test_a_reference_raster_split_by_an_arc_jump_is_measured_again(tmp_path):

@@ -2,6 +2,7 @@
 bit-identical raw sample streams, whatever the load on the machine.  "The same
 commands" includes when they land: the host waits for motions by PDO, not by polling
 in the middle of them."""
+import contextlib
 import hashlib
 import threading
 
@@ -13,21 +14,38 @@ from ..support import (NODE, StatuswordWatcher, SweepWatcher, enable, enable_sta
                        move_pdo, sweep)
 
 
-def measure(load: bool) -> str:
+@contextlib.contextmanager
+def cpu_load(threads: int = 2):
+    """Keeps the cores busy while the block runs, so that anything in the simulation that
+    depended on wall-clock timing would show.  Each thread hashes a 4-MB buffer over and
+    over, which hashlib does without the GIL: the threads take the CPUs from the
+    simulation and the host's threads, and the GIL between hashes, without the convoy of
+    pure-Python loops (a ctypes call into the SIL releases the GIL, then waits a switch
+    interval behind every CPU-bound Python thread to get it back, which made the
+    simulation minutes slower rather than differently timed)."""
     stop = threading.Event()
-    burners = []
-    # keep the other core (and the GIL) busy while the simulation runs.  One burner: with
-    # two, on this 2-core machine (2026-12-17, AMD EPYC), the simulation slowed beyond the
-    # 60-s homing wait -- the SIL's ctypes calls release the GIL and wait a switch interval
-    # behind each CPU-bound thread to get it back (a GIL convoy); one burner takes ~85 s.
-    if load:
-        def burn():
-            x = 0
-            while not stop.is_set():
-                x = (x * 1103515245 + 12345) % 2**31
-        burners = [threading.Thread(target=burn, daemon=True) for _ in range(1)]
+    block = bytes(range(256)) * (1 << 14)
+
+    def burn():
+        while not stop.is_set():
+            hashlib.sha256(block).digest()
+    burners = [threading.Thread(target=burn, daemon=True) for _ in range(threads)]
+    for b in burners:
+        b.start()
+    try:
+        yield
+    finally:
+        stop.set()
         for b in burners:
-            b.start()
+            b.join()
+
+
+def measure(load: bool) -> str:
+    with cpu_load() if load else contextlib.nullcontext():
+        return _stream_digest()
+
+
+def _stream_digest() -> str:
     net, node, frames = make_rig()
     try:
         layout = StreamLayout.from_files(NODE)
@@ -53,7 +71,6 @@ def measure(load: bool) -> str:
         h.update(str(net.bus.rig.now_us).encode())
         return h.hexdigest()
     finally:
-        stop.set()
         net.disconnect()
 
 
@@ -64,19 +81,6 @@ def test_same_commands_give_identical_streams_under_load():
 
 
 # -- a whole measurement on the physical plant ---------------------------------------------
-
-def _burners(n: int, stop: threading.Event) -> list[threading.Thread]:
-    """n threads that keep the cores busy: each hashes a 4-MB buffer over and over, which
-    hashlib does without the GIL, so they take the CPUs from the simulation and the host's
-    threads (and take the GIL between hashes) without the convoy that pure-Python loops
-    cause (see measure() above)."""
-    block = bytes(range(256)) * (1 << 14)
-
-    def burn():
-        while not stop.is_set():
-            hashlib.sha256(block).digest()
-    return [threading.Thread(target=burn, daemon=True) for _ in range(n)]
-
 
 def _sample_data_digest(path) -> tuple[str, int, list]:
     """sha256 over every dataset of every sweep group (and the sweep's own attributes,
@@ -109,41 +113,20 @@ def _first_difference(a: list, b: list) -> str:
     return f"{len(a)} vs {len(b)} sweeps"
 
 
-def _one_axis_at_a_time(targets, timeout_s: float = 120.0, rpdo_cob=None) -> None:
-    """The executor's positioning as before 4192f12: each axis moved and waited for in
-    turn, so every set-point lands with the rig at rest (now all axes start at once from
-    one RPDO, also at rest: both must repeat bit for bit)."""
-    for axis, target in targets.items():
-        if axis.position() != int(target):
-            axis.move_to(int(target), timeout_s)
-
-
 def _measure_aerogel(path, load: bool) -> tuple[str, int, list]:
     from ..hard_cases.rigrun import SweepsThroughBeam, measure_run
-    stop = threading.Event()
-    burners = _burners(2, stop) if load else []
-    for b in burners:
-        b.start()
-    try:
+    with cpu_load() if load else contextlib.nullcontext():
         # the physical plant with everything random on: noise, offsets, gains, lamp drift,
         # flicker and arc jumps (one every 20 s on average), through the host's measure()
         measure_run(path, "aerogel", 30.0, SweepsThroughBeam(12.0, 20.0, azimuths_deg=(150.0, 180.0)), seed=3,
                     closing_reference=False, arc_jump_interval_s=20)
-    finally:
-        stop.set()
-        for b in burners:
-            b.join()
     return _sample_data_digest(path)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("positioning", ["one axis at a time", "all axes at once"])
-def test_a_seeded_measurement_on_the_physical_plant_is_bit_identical_under_load(tmp_path, monkeypatch, positioning):
+def test_a_seeded_measurement_on_the_physical_plant_is_bit_identical_under_load(tmp_path):
     """The host's measure() on the physical plant (aerogel, seed 3), twice: once quiet,
     once with two CPU-burning threads; every dataset of every sweep must be identical."""
-    if positioning == "one axis at a time":
-        import gonio.execute.executor as executor
-        monkeypatch.setattr(executor, "move_together", _one_axis_at_a_time)
     quiet = _measure_aerogel(tmp_path / "quiet.h5", load=False)
     loaded = _measure_aerogel(tmp_path / "loaded.h5", load=True)
     assert quiet[1] > 20_000, quiet[:2]
