@@ -69,7 +69,7 @@ check-docs: venv
 test: deps venv check-docs firmware-tests sil firmware pytest fuzz-short
 	@echo "make test: all suites passed"
 
-# --- benchmarks (issue 7) ------------------------------------------------------------------
+# --- benchmarks --------------------------------------------------------------------------
 # `make bench` runs every study (python -m bench.<study> -> bench/results/<name>.json and .png), then
 # regenerates docs/benchmarks.md from the JSON files.  A study that fails does not stop the
 # others; make bench fails at the end naming it.  BENCH_QUICK=1 passes --quick to every

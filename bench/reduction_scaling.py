@@ -41,12 +41,12 @@ import numpy as np
 from bench.stamp import RESULTS, write_result
 
 from gonio import sphere
+from gonio.brtf import IncidenceBRTF
 from gonio.fit import fit_incidence
 from gonio.models.registry import make_model
-from gonio.reduced import IncidenceBRTF
 
 SIZES = [1000, 3000, 10000, 30000, 100000, 200000]
-BUDGET_POINTS = 100000   # the budget: this many points reduced in <= 2 s
+BUDGET_POINTS = 100000   # the budget: this many points reduced in <= 2 s
 GRID_THETA = np.arange(90.0, 180.0 + 1e-9, 1.0)
 GRID_PHI = np.arange(0.0, 360.0, 1.0)
 
@@ -118,10 +118,10 @@ AEROGEL_0 = [-0.0281151, 0.21526, 0.688977, 0.0626942, 1.83586, 0.0120551]
 
 # what a run over budget was traced to (a statement of a diagnosis, reported beside the figures)
 MACHINE_NOTE = ("the machine: this shared 2-vCPU AMD EPYC runs the same code up to 1.7x slower from one hour, "
-                "even one minute, to the next (2026-12-17, 1e5 points, code of 7dce942 and later: medians of "
-                "1.47-2.11 s, single runs 1.44-2.51 s); interleaved with the code before 7dce942 in the same "
-                "minutes the median was 2.03-2.23 s against 2.45-2.92 s; Qhull alone is 1.0-1.2 s of a slow "
-                "minute's total; the Intel Xeon of 2026-12-14 ran the older code in 1.73 s")
+                "even one minute, to the next (1e5 points: medians of 1.47-2.11 s, single runs 1.44-2.51 s); "
+                "run alternately with a slower version of the reduction in the same minutes, its median was "
+                "2.03-2.23 s against 2.45-2.92 s; Qhull alone is 1.0-1.2 s of a slow minute's total; an Intel "
+                "Xeon ran the slower version in 1.73 s")
 
 
 def time_fit(theta, phi, seed=0):

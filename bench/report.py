@@ -18,7 +18,7 @@ import sys
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
-# (result name, script, number in issue 7, title used when the results file has none)
+# (result name, script, its section number on the page, title used when the results file has none)
 STUDIES = [
     ("throughput", "throughput.py", 1, "Acquisition throughput over classic CAN at 1 Mbit/s"),
     ("registration", "registration.py", 2, "Registration: bidirectional sweeps through a sharp feature"),

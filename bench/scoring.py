@@ -32,8 +32,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gonio import sphere
+from gonio.brtf import IncidenceBRTF, TauBudget
 from gonio.geometry import angles_deg_from_unit_vectors
-from gonio.reduced import IncidenceBRTF, TauBudget
 from gonio.sphere.directions import to_hemisphere_frame
 from gonio_sim import truth
 

@@ -16,7 +16,7 @@ Two rigs:
          incidence's sweeps only, as the lab's (the run's dark and reference add the same
          ~100 s to every strategy).
 
-Targets (issue 7):
+Targets:
   T1 on honeycomb and clear, refine reaches |tau_dh error| <= 1 % in at most a fifth of
      the rig time uniform scanning needs for the same error;
   T2 on lambert and aerogel refine is never more than 10 % slower than uniform at equal
@@ -189,17 +189,16 @@ def targets(rows) -> dict:
     out["T2 refine at most 10 % slower than uniform at equal error on lambert and aerogel"] = {
         "met": bool(met and parts), "measured": "; ".join(parts), "cause": "" if met else (
             "refine's stopping rule: its error model (second differences across neighbouring lines) is the "
-            "trapezoid's, and tau's value is now the trapezoid corrected by the P2 rule (since a66069f), "
+            "trapezoid's, while tau's value is the trapezoid corrected by the P2 rule, "
             "which makes a 10-deg uniform grid good to ~0.005 % on aerogel; refine's first pass is already close ("
-            + "; ".join(firsts) + ") and it refines on to its 0.3 % model target.  Tried on 2026-12-17 (branch "
-            "refine-p2-stop, notes/README-p2-stop.md): a stopping rule on what the P2 correction leaves (the "
-            "change of curvature across a gap) stops it after one or two passes (lab: aerogel 0 144 s at 0.068 %, "
+            + "; ".join(firsts) + ") and it refines on to its 0.3 % model target.  A stopping rule on what the "
+            "P2 correction leaves (the change of curvature across a gap; branch refine-p2-stop, "
+            "notes/README-p2-stop.md) stops it after one or two passes (lab: aerogel 0 144 s at 0.068 %, "
             "30 177 s at 0.049 %, 60 194 s at 0.027 %, ratios 0.70, 0.80, 0.21: T2 met), but on the rig "
             "polymer's tau then comes out 0.05 % high in 3 of 4 seeds against discretisation sigmas |Q - T| of "
-            "2e-5..6e-5 (z up to +16): the rule may only trust the P2 value once the reduction estimates that "
-            "value's own error -- it does since 2c81e01 (the same rule on every other line, reduce/line_halves.py) "
-            "-- and the branch's rule must land with the coverage study measured again (a --keep-raw run, "
-            "~2.5 h on two cores)")}
+            "2e-5..6e-5 (z up to +16): the rule may only trust the P2 value where the reduction estimates that "
+            "value's own error (the same rule on every other line, reduce/line_halves.py), and it must land "
+            "with the coverage study measured again (a --keep-raw run, ~2.5 h on two cores)")}
     # T3
     ref = pick("aerogel", 30.0, "refine")
     any_ok = [r for r in lab if r["sample"] == "aerogel" and r["theta_in_deg"] == 30.0

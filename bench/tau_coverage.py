@@ -50,19 +50,20 @@ from bench.stamp import REPO, RESULTS, write_result
 SAMPLES = ("lambert", "aerogel", "polymer", "clear", "honeycomb", "lamella")
 PHI_IN = {"lamella": 90.0}
 PLANS = ("refine", "uniform-peak")
-# What the runs outside the band were traced to (2026-12-14, plan refine, 100 seeds): a
-# statement of the diagnosis, with the runs that show it, reported beside the figures.
+# What the runs outside the band were traced to (plan refine, 100 seeds): a statement of
+# the diagnosis, with the runs that show it, reported beside the figures.  The result's
+# date and commits (raw_files_commit, commit) say which runs and which code it is about.
 DIAGNOSIS = (
-    "2026-12-18, 100 seeds (raw files measured at 8d6935f, reduced at 2c81e01).  Since the run reduced at "
-    "a66069f (lambert 99, aerogel 100, polymer 99, clear 98, honeycomb 80, lamella 69 %) the discretisation "
-    "sigma is the P2 value's own error from the same rule on every other line (reduce/line_halves.py, "
-    "sphere.halving_sigma: max |half - whole| / 3, the error falling as h^2), where the halves' trapezoid "
-    "rules moved by at least half of the 3 |Q - T| the correction predicts (halving_reach; runs: lambert 84, "
-    "aerogel 100, polymer 99, clear 28, honeycomb 28, lamella 28), else the larger of the halves' full spread "
-    "and |Q - T| (an unverified order, a factor of safety of 3 as in Roache's GCI); before, |Q - T| everywhere.  "
-    "Aerogel's median discretisation sigma 4.1e-4 -> 7.7e-5 (pull rms 0.22 -> 0.65), polymer's 2.4e-4 -> "
-    "2.2e-4, lamella's 1.3e-5 -> 1.2e-4 (pull rms 16 -> 2.8); reduction time +2 % (median 8.5 s a run).  "
-    "Now: lambert 99, aerogel 99, polymer 100, clear 98, honeycomb 80, lamella 86 %; binomial p at 95.45 %: "
+    "100 seeds.  The discretisation sigma is the P2 value's own error from the same rule on every other line "
+    "(reduce/line_halves.py, sphere.halving_sigma: max |half - whole| / 3, the error falling as h^2), where "
+    "the halves' trapezoid rules moved by at least half of the 3 |Q - T| the correction predicts "
+    "(halving_reach; runs: lambert 84, aerogel 100, polymer 99, clear 28, honeycomb 28, lamella 28), else the "
+    "larger of the halves' full spread and |Q - T| (an unverified order, a factor of safety of 3 as in "
+    "Roache's GCI).  Against |Q - T| everywhere (lambert 99, aerogel 100, polymer 99, clear 98, honeycomb 80, "
+    "lamella 69 %): aerogel's median discretisation sigma 4.1e-4 -> 7.7e-5 (pull rms 0.22 -> 0.65), "
+    "polymer's 2.4e-4 -> 2.2e-4, lamella's 1.3e-5 -> 1.2e-4 (pull rms 16 -> 2.8); reduction time +2 % "
+    "(median 8.5 s a run).  "
+    "Coverage: lambert 99, aerogel 99, polymer 100, clear 98, honeycomb 80, lamella 86 %; binomial p at 95.45 %: "
     "0.09, 0.09, 0.015, 0.33, 2e-8, 2e-4: lambert's, aerogel's and clear's misses of the band are within what "
     "100 honest runs give; polymer over-covers (its halves differ by up to 1e-3: a lobe not yet in the "
     "asymptotic range at refine's spacing, conservatively taken); the rule for an unverified order was chosen "
@@ -76,13 +77,13 @@ DIAGNOSIS = (
     "the misses left are runs whose incidence spans an arc jump (honeycomb 7: 2e-4..1e-3 against sigmas "
     "~2.1e-4; lamella 10: 2.6e-4..8.5e-4 against ~2.3e-4), measured in two beams.  The host cannot see the "
     "tilt: the reference raster's beam centre moves with it and with the parallax of the beam's lateral "
-    "shift (0.3 mm per jump at 1 m: 0.017 deg) alike, so the earlier proposal (take the detector's zero from "
-    "the rig and turn the sample by the rest of the beam centre) would trade the tilt for the parallax.  The "
-    "budget now carries sigma_pointing = |d tau / d theta_in| x the rig's pointing spread (reduce/pointing.py) "
-    "where a run has neighbouring incidences; this configuration has one incidence, so the term is None "
-    "here.  The fix that removes it: a beam-angle monitor on the reference branch (a lens and a quadrant "
-    "diode in its focal plane: it sees the tilt and not the shift; docs/hardware.md).  Lambert's -3e-5 bias "
-    "of tau (pull mean -0.38; +12 ppm mean gain error over seeds 0-19) is still unexplained")
+    "shift (0.3 mm per jump at 1 m: 0.017 deg) alike, so taking the detector's zero from the rig and turning "
+    "the sample by the rest of the beam centre would trade the tilt for the parallax.  The budget carries "
+    "sigma_pointing = |d tau / d theta_in| x the rig's pointing spread (reduce/pointing.py) where a run has "
+    "neighbouring incidences; this configuration has one incidence, so the term is None here.  The fix that "
+    "removes it: a beam-angle monitor on the reference branch (a lens and a quadrant diode in its focal "
+    "plane: it sees the tilt and not the shift; docs/hardware.md).  Lambert's -3e-5 bias of tau (pull mean "
+    "-0.38; +12 ppm mean gain error over seeds 0-19) is unexplained")
 NOMINAL_2SIGMA = 0.9545   # P(|z| <= 2) of a normal pull
 TERMS = ("sigma_statistical", "sigma_reference", "sigma_discretisation", "sigma_missing")
 

@@ -4,10 +4,11 @@ Measures aerogel at theta_in 0, 30 and 60 deg and honeycomb at 0 and 5 deg (the 
 in parallel, one per core), so that the whole job stays near five minutes here.  The
 honeycomb's second incidence is what gives its tau_dh the lamp-pointing term (the slope of
 tau_dh in theta_in from neighbouring incidences, reduce/pointing.py): at 0 deg alone its
-sigma was 1.3e-6 against an error of 1.1e-4.  Honeycomb at 30 and 60 deg is left out: its
-ring of directions there is long and thin, and refine spent 5,895 s of rig time (667 s of
-wall time; the demo 845 s in all) resolving it at 0 and 30 deg on the simulated rig
-(2026-12-18), and needs about 7,300 s in the strategy lab at 60 deg.  Then it reduces them, integrates tau_dh +- sigma (gonio integrate), fits the aerogel with the
+sigma is 1.3e-6 against an error of 1.1e-4.  Honeycomb at 30 and 60 deg is left out: its
+ring of directions there is long and thin, and refine spends 5,895 s of rig time (667 s of
+wall time; the demo 845 s in all) resolving it at 0 and 30 deg on the simulated rig, and
+needs about 7,300 s in the strategy lab at 60 deg.  Then it reduces them, integrates
+tau_dh +- sigma (gonio integrate), fits the aerogel with the
 two-stage cosgauss model, writes every export, draws the plots, and writes
 demo-output/summary.md with each tau_dh beside the simulator's truth.  The truth comes
 from `gonio-sim truth --json`: the host never imports the simulator.

@@ -9,7 +9,7 @@ a raw file means reducing it (reduce.pipeline, which reads through storage) and 
 pab-opto files means their importer (export.pabopto), both of which sit above storage."""
 from __future__ import annotations
 
-from .reduced import IncidenceBRTF, ReducedRun
+from .brtf import IncidenceBRTF, ReducedRun
 from .storage.file_kind import REDUCED, TEXT, InputKindError, file_kind
 
 

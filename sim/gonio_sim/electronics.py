@@ -44,11 +44,12 @@ import math
 
 import numpy as np
 
+from .plant import ADC_COUNTS, ADC_FULL_SCALE_V
+
 NOMINAL_GAIN_V_PER_A = tuple(10.0 ** (3 + k) for k in range(8))
 NOMINAL_TAU_US = (2, 3, 5, 20, 80, 300, 1200, 4000)
-ADC_FULL_SCALE_V = 2.5
 ADC_SCALE = 2**23 / ADC_FULL_SCALE_V
-ADC_MAX, ADC_MIN = 2**23 - 1, -(2**23)
+ADC_MAX, ADC_MIN = ADC_COUNTS, -ADC_COUNTS - 1
 RAIL_V = 4.0
 KT4 = 4.0 * 1.380649e-23 * 296.0
 Q_E = 1.602176634e-19

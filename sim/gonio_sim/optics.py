@@ -14,7 +14,7 @@ vectorised evaluation when first needed, and interpolates with Catmull-Rom cubic
 The smooth part varies on scales of degrees (its narrowest feature, the polymer's lobe,
 is 3 deg wide), the singular part on the beam kernel's 0.1-0.2 deg edges, so the cubic
 interpolation errors are ~1e-6 and ~3e-5 of the local value (measured by
-tests/sim/test_optics_tables.py).  Because the grids are aligned to motor positions,
+tests/sim_physics/test_optics_tables.py).  Because the grids are aligned to motor positions,
 a value depends only on the position and the line's orientation, not on the order in
 which the rig got there.  When two axes move at once the current is evaluated directly
 (slow: ~1 ms per conversion; the firmware's sweeps and the host's plans never do this

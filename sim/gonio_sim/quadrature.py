@@ -6,7 +6,7 @@ Each gets a 7-point rule of polynomial degree 5 (a hexagon plus its centre), and
 product of the three integrates the smooth part of a BRTF to a relative error of the
 order (spread/feature)^6 -- far below noise for every feature wider than ~2 deg.
 
-Moment conditions (checked in tests/sim/test_quadrature.py):
+Moment conditions (checked in tests/sim_physics/test_quadrature.py):
   disk of radius R (uniform):   centre 1/4, hexagon at R*sqrt(2/3) with 1/8 each
                                 (Radon's rule: E x^2 = R^2/4, E x^4 = R^4/8, E x^2 y^2 = R^4/24)
   2-D standard normal:          centre 1/2, hexagon at 2 sigma with 1/12 each

@@ -11,7 +11,7 @@ _rigs: dict[str, tuple[Rig, int]] = {}
 
 def make_rig(**options) -> Rig:
     """Builds a rig from bus options (sample=..., seed=..., node_id=...)."""
-    from .plant import TestSignalPlant
+    from .signal_plant import TestSignalPlant
     sample = options.pop("sample", None)
     node_id = int(options.pop("node_id", 0x10))
     clock = str(options.pop("clock", "free"))

@@ -24,7 +24,8 @@ import time
 from typing import Callable
 
 from . import faults as _faults
-from .plant import Plant, TestSignalPlant
+from .plant import Plant
+from .signal_plant import TestSignalPlant
 from .sil import BUSY_BUS, BUSY_CONVERTING, Sil
 
 DEFAULT_NODE_ID = 0x10

@@ -1,4 +1,4 @@
-"""Fits near degenerate parameters, all the way into files (issue 7, hard cases): a
+"""Fits near degenerate parameters, all the way into files (a hard case): a
 cosgauss lobe whose amplitude vanishes (exactly zero at some incidences, so its width
 and tilt are undetermined) and a lobe sitting on the normal at normal incidence.  The
 per-incidence fits themselves are tested in tests/host/test_fit_per_incidence.py
@@ -13,12 +13,12 @@ import re
 import numpy as np
 import pytest
 
+from gonio.brtf import ReducedRun
 from gonio.export.formats import write_export
 from gonio.fit.run_fit import fit_run, read_fit_json
 from gonio.fit.synthetic import synthetic_incidence
 from gonio.geometry import unit_vectors_from_angles_deg
 from gonio.models import make_model
-from gonio.reduced import ReducedRun
 from gonio.storage.reduced import read_reduced, write_reduced
 
 NON_FINITE = re.compile(r"(?<![A-Za-z_])(nan|inf|infinity)(?![A-Za-z_])", re.IGNORECASE)

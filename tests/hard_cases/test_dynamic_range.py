@@ -1,5 +1,5 @@
-"""Seven decades in one sweep, gain switches on the flanks of a peak (issue 7, hard
-cases): the detector swept across the straight-through beam of clear glass at normal
+"""Seven decades in one sweep, gain switches on the flanks of a peak (a hard case):
+the detector swept across the straight-through beam of clear glass at normal
 incidence, auto-ranging, up and back down.  The current goes from the dark floor
 (~1e-14 A) to 0.8 mA and back; the firmware switches through all eight stages on each
 flank, settling after each switch.  After the host's reduction (dark, lamp

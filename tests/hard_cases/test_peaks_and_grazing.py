@@ -1,9 +1,9 @@
-"""Hard cases of issue 7 measured end to end on the simulated rig (gonio.measure.measure
+"""The hard cases measured end to end on the simulated rig (gonio.measure.measure
 through `sim?...`, gonio.reduce.pipeline.reduce_run), against the simulator's truth
 (gonio_sim.truth): a delta-like peak narrower than the detector aperture (clear glass;
 the honeycomb's thin ring) and incidence at 85 deg.
 
-Where each hard case of the issue is covered:
+Where each hard case is covered:
 
 * theta_in up to 85 deg: here, test_theta_in_85_end_to_end (Lambertian diffuser and
   clear glass); the integration rule alone at 85 deg: tests/host/test_sphere_tau.py::
@@ -94,11 +94,11 @@ def test_delta_like_peak_tau_and_position(tmp_path, sample, theta_in):
         ring = np.sum(inc.brtf[top] * inc.theta_out_deg[top]) / np.sum(inc.brtf[top])
         assert abs(inc.theta_out_deg[i] - (180.0 - theta_in)) < 0.05 and abs(ring - (180.0 - theta_in)) < 0.05, (
             f"ring at theta_out {ring:.4f} deg (brightest point {inc.theta_out_deg[i]:.4f}), expected {180 - theta_in}")
-    # tau right to 0.5 % (the issue asks 1 %)
+    # tau right to 0.5 % (the target is 1 %)
     assert abs(b.value / true - 1) < 0.005, f"{sample}: {_tau_line(inc, true)}"
     if sample == "clear":
         # and within 2 sigma (an honest sigma is exceeded by chance a third of the time).
-        # (When written: clear -0.066 %, -1.4 sigma, from an arc jump the closing reference sees.)
+        # (clear at this seed: -0.066 %, -1.4 sigma, from an arc jump the closing reference sees.)
         assert abs(b.value - true) <= 2.0 * b.sigma, f"{sample}: {_tau_line(inc, true)}"
     else:
         # KNOWN GAP, measured and left for the uncertainty budget: on the rig the ring comes
@@ -114,11 +114,11 @@ def test_delta_like_peak_tau_and_position(tmp_path, sample, theta_in):
 
 @pytest.mark.parametrize("diameter_mm, raster_deg", [(5.0, 1.5), (25.0, 2.2)])
 def test_clear_glass_with_the_narrowest_and_the_widest_beam(tmp_path, diameter_mm, raster_deg):
-    # the reference raster must cover the beam: a fixed +-1.5-deg raster missed 2.9e-4 of
-    # a 25-mm beam (tau +5.7e-4 high); the finder now sizes it (1e-5 of the peak + 0.3
+    # the reference raster must cover the beam: a fixed +-1.5-deg raster misses 2.9e-4 of
+    # a 25-mm beam (tau +5.7e-4 high), so the finder sizes it (1e-5 of the peak + 0.3
     # deg).  And the peak block must integrate the beam as the raster does: with the
-    # strategy's uneven lines at 0.01 deg along, a 5-mm beam came out -2.4e-4, the 10-mm
-    # one +3.5e-5 (the samples set aside after each gain switch left wider holes on the
+    # strategy's uneven lines at 0.01 deg along, a 5-mm beam comes out -2.4e-4, the 10-mm
+    # one +3.5e-5 (the samples set aside after each gain switch leave wider holes on the
     # flanks than in the reference raster's 0.0025-deg lines).  Ideal rig: the rules alone.
     import h5py
     import json
@@ -152,7 +152,7 @@ def test_theta_in_85_end_to_end(tmp_path, sample, lamp):
     # The instrument sees the diffuser at theta_in 85 through an 11x elongated footprint
     # 1 m away: its parallax lowers |cos| of the exit rays, so the instrument-averaged BRTF
     # (what eq. 3.3 gives on an ideal rig) is 3.5e-4 below 1/pi everywhere.  That is the
-    # finite-distance bias the host does not correct yet (a coming issue); the budget has
+    # finite-distance bias the host does not correct; the budget has
     # no term for it.  So: the measurement against the instrument's own tau within 2
     # sigma, and the bias against the exact truth bounded.
     tau_instrument = instrument_tau(sample, theta_in) if sample == "lambert" else true

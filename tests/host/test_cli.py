@@ -217,9 +217,9 @@ def test_a_plan_that_is_not_json_or_comes_with_its_own_options_is_refused(tmp_pa
 
 
 def test_rate_is_the_strategys_and_the_calibration_keeps_its_own(tmp_path):
-    # at 100 samples/s the 0.5-deg reference beam would get a handful of samples per line:
-    # Sigma 9 % uncertain and tau_dh 12 % low at 50 samples/s, before the calibration plans
-    # kept their own rate
+    # at 100 samples/s the 0.5-deg reference beam would get a handful of samples per line
+    # (at 50 samples/s: Sigma 9 % uncertain and tau_dh 12 % low), so the calibration plans
+    # keep their own rate
     raw = tmp_path / "slow.h5"
     r = gonio("measure", "--sample", "lambert", "--theta-in", "0", "--strategy", "uniform", "--spacing", "30",
               "--rate", "100", "-o", str(raw))

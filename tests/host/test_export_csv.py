@@ -3,12 +3,12 @@ import csv
 
 import numpy as np
 
+from gonio.brtf import IncidenceBRTF, ReducedRun
 from gonio.export.csv_points import COLUMNS, write_csv
 from gonio.export.direction_list import write_direction_list
 from gonio.geometry import unit_vectors_from_angles_deg
 from gonio.models import make_model
 from gonio.models.adaptive import achieved_error, adapt
-from gonio.reduced import IncidenceBRTF, ReducedRun
 
 
 def test_csv_has_one_row_per_point_with_units_in_the_header(tmp_path):

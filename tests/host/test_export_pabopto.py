@@ -4,12 +4,12 @@ expected when they are malformed."""
 import numpy as np
 import pytest
 
+from gonio.brtf import IncidenceBRTF, ReducedRun
 from gonio.export.pabopto import PabOptoFormatError, read_pabopto, write_pabopto
 from gonio.export.radiance_tools import check_bsdf, direct_hemispherical, run_tool
 from gonio.fit.conservation import hemispherical
 from gonio.fit.synthetic import synthetic_run
 from gonio.models.examples import aerogel_like, two_stage_from
-from gonio.reduced import IncidenceBRTF, ReducedRun
 
 
 SMOOTH = two_stage_from("lambert+gauss", {"lambert.r_hh": [0.3], "gauss.amplitude": [1.0],

@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
+from gonio.brtf import IncidenceBRTF
 from gonio.fit.per_incidence import fit_incidence
 from gonio.fit.synthetic import sweep_directions, synthetic_incidence
 from gonio.geometry import unit_vectors_from_angles_deg
 from gonio.models import make_model
-from gonio.reduced import IncidenceBRTF
 
 TRUTH_30 = np.array([-0.0565344, 0.141663, 0.339184, 0.0539735, 0.559945, 0.210011])  # aerogel, 30 deg
 

@@ -1,12 +1,12 @@
 """The fit of a measurement of the simulated aerogel, end to end: `gonio measure` on the
 simulated rig, `gonio reduce`, `gonio fit --model cosgauss`.  The simulator's aerogel is
 the cosgauss model with the 1995 parameters (its diffuse part clipped at 0, as cosgauss
-now does; G, the glass panes' extra attenuation beyond 30 deg, scales a1, a2, a4), so the
+does; G, the glass panes' extra attenuation beyond 30 deg, scales a1, a2, a4), so the
 fit must find those parameters and its model must give the measured tau_dh.
 
-Before cosgauss kept its diffuse part >= 0, the demo's fit of this sample had chi^2/dof
-25 / 1463 / 335841 at 0 / 30 / 60 deg, set 6-13 thousand points aside and its two-stage
-model missed tau_dh by +7 % / +20 % / +4 %.
+Without cosgauss keeping its diffuse part >= 0, the demo's fit of this sample has chi^2/dof
+25 / 1463 / 335841 at 0 / 30 / 60 deg, sets 6-13 thousand points aside and its two-stage
+model misses tau_dh by +7 % / +20 % / +4 %.
 
 About 25 s to measure, 20-30 s to reduce and 25 s to fit on an idle machine (2-3 times
 that under load): spacing 30 deg (6 sweeps per incidence) at the strategy's own rate; a

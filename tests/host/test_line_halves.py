@@ -2,14 +2,14 @@
 (gonio.reduce.line_halves, gonio.sphere.halving_sigma): which lines go to which half,
 and that on smooth lobes measured along meridian lines the estimate is of the size of
 the actual error against the analytic integral -- neither far below it (a sigma that
-does not cover) nor far above it (the old |Q - T|, a bound ~4x the error)."""
+does not cover) nor far above it (|Q - T|, the size of the correction, a bound ~4x the error)."""
 import numpy as np
 import pytest
 
 from . import sphere_patterns as pat
 from gonio import sphere
+from gonio.brtf import IncidenceBRTF
 from gonio.reduce.line_halves import line_halves
-from gonio.reduced import IncidenceBRTF
 
 
 def _elevation_sweep(azimuth_deg, start=-86.0, end=86.0):

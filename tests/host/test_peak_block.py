@@ -70,7 +70,7 @@ def test_a_second_feature_far_away_does_not_widen_the_box():
 
 
 def test_the_block_rasters_the_box_evenly_with_its_check_line_first_and_last():
-    # the strategy's lines were uneven (a refined pair near the flank): the block's are not
+    # the strategy's lines are uneven (a refined pair near the flank): the block's are not
     look = raster_look(np.r_[RASTER, 180.25, 180.32])
     box = peak_block.find_peak_box(look, Frame(INC))
     plan = peak_block.block_plan(look, INC, box, attempt=2, start_deg=(179.0, 0.0))

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from gonio.brtf import IncidenceBRTF, TauBudget
 from gonio.reduce.lamp_stability import pointing_rms_deg
 from gonio.reduce.pointing import slope_per_deg, with_pointing_terms
-from gonio.reduced import IncidenceBRTF, TauBudget
 from gonio_sim import truth
 
 
@@ -57,7 +57,7 @@ def test_the_reduction_warns_of_the_incidences_without_a_pointing_term():
     from types import SimpleNamespace
 
     from gonio.reduce.pipeline import reduction_warnings
-    from gonio.reduced import ReducedRun
+    from gonio.brtf import ReducedRun
     incs = with_pointing_terms([_inc(30.0, 0.0, 0.40), _inc(45.0, 90.0, 0.35), _inc(60.0, 90.0, 0.3)], 0.0125)
     cal = SimpleNamespace(warnings=["from the calibration"], lamp_stability=SimpleNamespace(pointing_rms_deg=0.0125))
     first, lonely = reduction_warnings(ReducedRun("s", incs, {}), cal)

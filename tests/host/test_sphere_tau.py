@@ -8,7 +8,7 @@ import pytest
 
 from . import sphere_patterns as pat
 from gonio import sphere
-from gonio.reduced import IncidenceBRTF, TauBudget
+from gonio.brtf import IncidenceBRTF, TauBudget
 
 
 def _tau(t, p, f, s=None, **kw):

@@ -154,8 +154,8 @@ def test_measured_region_bounded_by_sweeps_and_read_from_text_is_clipped_to_its_
     # slivers make the boundary zig-zag along them, its edges pointing both ways), and the
     # same angles after a pab-opto file (9 decimals of a degree): the short boundary
     # edges' normals scatter by ~1e-8, and the edges of one sweep must still be one plane
-    # (before, every edge was its own plane and the clipping's candidate pairs grew to
-    # 23 GB on a 95,000-point file; and the cells summed to 3.54 sr of a 3.93-sr region)
+    # (with every edge its own plane the clipping's candidate pairs grow to 23 GB on a
+    # 95,000-point file, and the cells sum to 3.54 sr of a 3.93-sr region)
     t, p = pat.rig_sweeps(0.06, 5.0, azim_range_deg=(120.0, 240.0), elev_range_deg=(-60.0, 60.0))
     for tt, pp in ((t, p), (np.round(t, 9), np.round(p, 9))):
         tri = sphere.triangulate_hemisphere(_local(tt, pp))

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from gonio.reduced import IncidenceBRTF, ReducedRun, TauBudget
+from gonio.brtf import IncidenceBRTF, ReducedRun, TauBudget
 from gonio.scan.plan import Plan, PlanError, Sweep
 from gonio.storage.raw import RawFileError, RawRun, RawWriter
 from gonio.storage.reduced import ReducedFileError, read_reduced, write_reduced

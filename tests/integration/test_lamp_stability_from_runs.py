@@ -1,9 +1,8 @@
 """`gonio lamp-stability RAW...` end to end on raw files of the simulated rig: it reads
 each file's opening and closing reference rasters, counts the runs whose rasters
 disagree (an arc jump came between them: the simulator's lamp says which), leaves out
-a file it cannot read and says why, and writes constants `gonio reduce` accepts.  (The
-command's helpers were lost once in an edit, and nothing noticed: this is the test
-that would have.)"""
+a file it cannot read and says why, and writes constants `gonio reduce` accepts.  (Without
+it, the command's helpers could be lost in an edit and no other test would notice.)"""
 import json
 import shutil
 

@@ -60,8 +60,8 @@ def test_the_check_fails_exactly_the_attempts_during_which_the_lamp_jumped(tmp_p
 
 def test_a_raster_split_by_an_arc_jump_comes_out_right_after_the_block(tmp_path):
     # seed 26: the lamp jumps between refine's passes over the delta (the premise, asserted
-    # below); merged, such passes made tau_dh 1.57 % high with a sigma of 1e-4
-    # (bench/results/coverage.json, 2026-12-14)
+    # below); merged without the block, such passes make tau_dh 1.57 % high with a sigma
+    # of 1e-4
     raw = tmp_path / "clear.h5"
     with Device(parse_bus_uri("sim?sample=clear&seed=26")) as dev:
         measure(dev, raw, MeasureOptions("clear", [0.0]), Refine(), say=lambda *a, **k: None)

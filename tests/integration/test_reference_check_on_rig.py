@@ -1,8 +1,8 @@
 """The reference raster's check on the simulated rig: an arc jump inside the opening
-raster (seed 2: at 72.4 s of rig time) moved the beam between its lines; Sigma, the
-integral of two beams, was 0.2 % off, and the closing reference's disagreement made the
-run's sigma 2.7e-3 (bench/results/coverage.json before the check).  With the check the
-raster runs again, the reduction takes the second, and tau_dh is right to 1e-4."""
+raster (seed 2: at 72.4 s of rig time) moves the beam between its lines; without the
+check Sigma, the integral of two beams, is 0.2 % off, and the closing reference's
+disagreement makes the run's sigma 2.7e-3.  With the check the raster runs again, the
+reduction takes the second, and tau_dh is right to 1e-4."""
 import json
 
 import h5py

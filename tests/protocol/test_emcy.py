@@ -1,7 +1,7 @@
 """The host knows every emergency the firmware can send, by the firmware's own codes: the
 EMCY_* of the header the firmware is built with (generated from protocol/emcy.toml), per
 axis where the firmware adds the axis index, each with a meaning and the fatality the
-protocol gives it; and the host's generated names are those gen_od.py writes now."""
+protocol gives it; and the host's generated names are those gen_od.py writes from protocol/."""
 import re
 import subprocess
 import sys

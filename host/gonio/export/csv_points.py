@@ -12,7 +12,7 @@ import pathlib
 
 import numpy as np
 
-from gonio.reduced import ReducedRun
+from gonio.brtf import ReducedRun
 
 COLUMNS = ("theta_in_deg", "phi_in_deg", "theta_out_deg", "phi_out_deg", "side", "brtf_per_sr",
            "sigma_per_sr", "solid_angle_sr")

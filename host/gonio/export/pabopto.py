@@ -31,7 +31,7 @@ import re
 import numpy as np
 
 import gonio
-from gonio.reduced import IncidenceBRTF, ReducedRun
+from gonio.brtf import IncidenceBRTF, ReducedRun
 
 from ..fit.per_incidence import side_points
 

@@ -47,7 +47,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import chi2 as chi2_dist
 
-from gonio.reduced import IncidenceBRTF
+from gonio.brtf import IncidenceBRTF
 
 from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.base import Model

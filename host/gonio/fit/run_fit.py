@@ -36,7 +36,7 @@ import pathlib
 import numpy as np
 
 import gonio
-from gonio.reduced import IncidenceBRTF, ReducedRun
+from gonio.brtf import IncidenceBRTF, ReducedRun
 
 from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.registry import make_model

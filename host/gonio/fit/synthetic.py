@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gonio.reduced import IncidenceBRTF, ReducedRun
+from gonio.brtf import IncidenceBRTF, ReducedRun
 
 from ..geometry.directions import angles_deg_from_unit_vectors, unit_vectors_from_angles_deg
 

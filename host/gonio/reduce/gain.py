@@ -31,9 +31,9 @@ switch of the pair.  The steps of one pair are therefore fitted jointly,
 by weighted least squares with the prior as one more observation and outliers clipped,
 the spread beyond the sigmas inflating the result: switches on rising and on falling
 signals measure e and take it off, and where all rates have one sign the prior's
-r e stays in delta's sigma.  (Charging r e to each switch as independent noise, as
-before 2026-12-17, made every stage's sigma ~1.8 times its error against the
-simulator's true gains, and weighted the switches by a noise they do not have.)  The
+r e stays in delta's sigma.  (Charging r e to each switch as independent noise makes
+every stage's sigma ~1.8 times its error against the simulator's true gains, and
+weights the switches by a noise they do not have.)  The
 log-ratios of all pairs are then solved for log(g_k / g_0) by weighted least squares
 over the graph of observed pairs, with their covariance: the stages are linked
 through a chain of the same pairs, so their errors are correlated.  A stage without

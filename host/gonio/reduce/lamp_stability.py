@@ -11,10 +11,11 @@ observes only the net change d between the two rasters.
 
 One observed d is a poor measure of what happened in between: two jumps can return the
 normalisation near its opening value while the incidence was measured in the state
-between them (the budget then said 7e-5 where the error was 8.4e-4).  The rig's history
-says what to expect: over many runs, the share of runs whose two rasters agree gives the
-jump rate lambda (P(no jump in S) = exp(-lambda S)), and the changes of the others give
-the rms change per jump s, under the model of independent changes at Poisson times:
+between them (in one such run a budget from d alone says 7e-5 where the error is
+8.4e-4).  The rig's history says what to expect: over many runs, the share of runs
+whose two rasters agree gives the jump rate lambda (P(no jump in S) = exp(-lambda S)),
+and the changes of the others give the rms change per jump s, under the model of
+independent changes at Poisson times:
 
     E[d^2 | at least one jump in S] = s^2 lambda S / (1 - exp(-lambda S)).
 
@@ -141,8 +142,8 @@ def estimate(spans_s, changes, sigma_changes=None, source: str = "") -> LampStab
 
 
 # The simulated rig (default lamp: arc_jump_interval_s 300, arc_jump_pct 1, 10-mm beam):
-# `gonio lamp-stability` over 269 raw files of `bench/tau_coverage.py --keep-raw`
-# (seeds 0-44 x six samples, measured at commit 8d6935f).  The simulator's own lamp has
+# `gonio lamp-stability` over 269 raw files of `python -m bench.tau_coverage --keep-raw`
+# (seeds 0-44 x six samples).  The simulator's own lamp has
 # one jump per 300 s (estimated: 292 s) and moves the beam's footprint by 0.34 mm rms per
 # jump across a splitter whose ratio changes by 2 % per cm (6.7e-4 of the share;
 # estimated: 5.7e-4 of the normalisation, which the reference cell's field stop and the

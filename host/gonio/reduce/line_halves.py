@@ -8,9 +8,8 @@ other line (h doubled) is off by ~2^2 times as much, so the spread of the two ha
 values about the whole's estimates the whole's error (sphere.halving_sigma, which says
 why h^2) -- where the halves see the curvature at all (sphere.halving_reach: their
 trapezoid rules must move by about the 3 |Q - T| the correction predicts; else the
-budget keeps |Q - T|).  Before this the budget kept |Q - T|, the size of the correction
-made, everywhere: a bound ~4x the error on the simulated aerogel (coverage 100 %, pull
-rms 0.22).
+budget keeps |Q - T|).  |Q - T|, the size of the correction made, kept everywhere would
+be a bound ~4x the error on the simulated aerogel (coverage 100 %, pull rms 0.22).
 
 Lines are the sweeps of one detector axis (elevation sweeps at a fixed azimuth,
 azimuth sweeps at a fixed elevation), ordered by that fixed angle; sweeps at the same
@@ -21,7 +20,7 @@ halves, so that a half covers the same region as the whole (a half that lost the
 hemisphere's edge would differ by the band it lost, not by its spacing), and so does a
 line whose neighbours do not span 90 % of it: a full line between two refinement
 strips, whose removal would open a hole beyond the strips' ends (on the simulated
-lamella that hole, not the spacing, made the halves differ by 1.7e-3 where the value was
+lamella that hole, not the spacing, makes the halves differ by 1.7e-3 where the value is
 right to 1e-4).  The peak block's raster (scan/peak_block.py) has its own halves
 (reference.raster_integral): its lines go into both.
 """

@@ -8,8 +8,8 @@ import json
 import numpy as np
 
 from .. import sphere
+from ..brtf import IncidenceBRTF, ReducedRun
 from ..geometry import DetectorOffsets, angles_deg_from_unit_vectors, exit_direction
-from ..reduced import IncidenceBRTF, ReducedRun
 from ..scan.peak_block import PeakBox
 from ..scan.strategy import Look
 from ..storage.raw import RawRun

@@ -31,7 +31,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from ..reduced import IncidenceBRTF, TauBudget
+from ..brtf import IncidenceBRTF, TauBudget
 
 NORMAL_DEG = 1e-6      # theta_in below this is normal incidence (a member of every phi_in)
 SAME_PHI_DEG = 1e-3

@@ -19,7 +19,7 @@ the line by the along-line part of d, so a disagreement beyond the tolerances me
 the block is measured again (up to MAX_ATTEMPTS).  The reduction then takes the
 peak's box from the accepted block alone (gonio.reduce.pipeline): every line there
 belongs to one beam, and tau_dh, a ratio of two complete integrals of one beam each
-(the reference raster's and this), no longer depends on where the beam pointed.
+(the reference raster's and this), does not depend on where the beam pointed.
 
 Broad features (an aerogel's or a polymer's lobe, a honeycomb's ring at oblique
 incidence) are left alone: a 0.02-deg shift is nothing against their degrees of width.

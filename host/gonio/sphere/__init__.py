@@ -12,7 +12,7 @@ Typical use by the reduction (one incidence, arrays over all measured points):
     from gonio import sphere
     inc = sphere.integrate_incidence(inc, rel_sigma_reference_beam=2e-3,
                                      rel_sigma_lamp_reference=1e-3)
-    inc.tau                                  # gonio.reduced.TauBudget
+    inc.tau                                  # gonio.brtf.TauBudget
 
 or, keeping the prepared hemisphere for areas, tau and grids alike:
 

@@ -18,7 +18,7 @@ time).  The corrected value's own error comes from the same rule on every other 
 when the caller has lines (the reduction: reduce/line_halves.py, halving_sigma); without
 them the size of the correction, |Q - T|, stands in: a bound, ~4x the error on the
 simulated aerogel.  The budget
-(gonio.reduced.TauBudget, one sigma, absolute):
+(gonio.brtf.TauBudget, one sigma, absolute):
 
 * sigma_statistical: sqrt(sum (w_i sigma_i)^2) with w_i the weights of the linear
   estimator that gives `value` (trapezoid, its P2 correction -- linear in the values,
@@ -49,8 +49,8 @@ import dataclasses
 
 import numpy as np
 
+from ..brtf import IncidenceBRTF, TauBudget
 from ..geometry.directions import REFLECTION, SIDES, TRANSMISSION
-from ..reduced import IncidenceBRTF, TauBudget
 from .checks import as_nonnegative_scalar
 from .directions import DEFAULT_EQUATOR_TOL_RAD
 from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere

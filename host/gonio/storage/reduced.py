@@ -14,7 +14,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from ..reduced import IncidenceBRTF, ReducedRun, TauBudget
+from ..brtf import IncidenceBRTF, ReducedRun, TauBudget
 
 FORMAT = "gonio-reduced/1"
 

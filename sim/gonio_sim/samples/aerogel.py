@@ -31,7 +31,7 @@ Reflection (not part of the cosgauss fit, which covers theta_out 90..180 only): 
 front pane's Fresnel reflection as a mirror delta, and diffuse back-scattering of the
 granulate, Lambertian, 0.30 at normal incidence, scaled with the light that passes the
 front pane: rho_d(theta) = 0.30 (1 - R_pane(theta)) / (1 - R_pane(0)).  tau + rho <= 1
-holds for every incidence (tests/sim/test_samples_truth.py).
+holds for every incidence (tests/sim_physics/test_samples_truth.py).
 """
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Plug-in samples for tests/sim/test_plugins.py, loaded as `plugin_samples:NAME`."""
+"""Plug-in samples for test_plugins.py, loaded by module name as a user's are:
+`tests.sim_physics.plugin_samples:NAME`."""
 import math
 
 import numpy as np

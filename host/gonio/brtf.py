@@ -1,4 +1,4 @@
-"""In-memory form of reduced BRTF data: what reduction produces and what fitting,
+"""The measured BRTF of a sample, in memory: what reduction produces and what fitting,
 export, plotting and integration consume.  docs/formats.md describes how it is
 stored (the reduced HDF5 file); pab-opto files from other goniophotometers import
 into the same classes.

@@ -153,7 +153,7 @@ def test_delay_to_host_keeps_the_frames_in_order_and_late(streaming):
     assert d.lost == 0 and len(d) == node.sdo[0x2140][8].raw
     stamps = [m.timestamp for m in frames.frames]
     assert stamps == sorted(stamps)
-    # a stream frame carries its sample's time stamp; it now arrives >= 2 ms after it
+    # a stream frame carries its sample's time stamp; delayed, it arrives >= 2 ms after it
     a = [m for m in frames.frames if m.arbitration_id == layout.cob_ids[0]]
     lag = [m.timestamp * 1e6 - t for m, t in zip(a[-50:], d.time_us[-50:])]
     assert 2000 <= min(lag) and max(lag) < 2000 + 1000, (min(lag), max(lag))

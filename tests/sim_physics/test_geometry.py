@@ -8,7 +8,7 @@ import pytest
 
 from gonio_sim import geometry as g
 from gonio_sim.mechanics import REFERENCE_BUILD
-from rigsession import EDS
+from .rigsession import EDS
 
 DEG = math.pi / 180
 

@@ -8,9 +8,14 @@ from gonio_sim import truth
 from gonio_sim.samples import PabOptoError, PluginError, get_sample
 from gonio_sim.samples.base import incidence, numeric_flux
 
+from . import plugin_samples
+
+# the plug-ins are loaded by module name, as a user's are
+PLUGINS = plugin_samples.__name__
+
 
 def test_plugin_with_tau_uses_its_tau_and_integrates_rho():
-    s = get_sample("plugin_samples:GaussLobe")
+    s = get_sample(f"{PLUGINS}:GaussLobe")
     w, a = 0.02, 2.0
     assert s.tau_dh(20.0) == pytest.approx(2 * math.pi * a * (w - w * w + w * w * math.exp(-1 / w)), rel=1e-15)
     assert s.rho_dh(20.0) == 0.0
@@ -20,22 +25,22 @@ def test_plugin_with_tau_uses_its_tau_and_integrates_rho():
 
 
 def test_plugin_without_tau_is_integrated():
-    s = get_sample("plugin_samples:constant")
+    s = get_sample(f"{PLUGINS}:constant")
     assert s.tau_dh(30.0) == pytest.approx(0.1 * math.pi, rel=1e-12)
     assert s.rho_dh(30.0) == pytest.approx(0.1 * math.pi, rel=1e-12)
 
 
 def test_plugin_instrument_average_of_a_constant_is_the_constant():
-    v = truth.instrument_brtf("plugin_samples:constant", 10.0, 0.0, [170.0, 20.0], [0.0, 90.0])
+    v = truth.instrument_brtf(f"{PLUGINS}:constant", 10.0, 0.0, [170.0, 20.0], [0.0, 90.0])
     assert np.allclose(v, 0.1, rtol=2e-4)
 
 
 @pytest.mark.parametrize("spec,words", [
-    ("plugin_samples:WrongShape", ["shape", "expected"]),
-    ("plugin_samples:Negative", ["expected finite values >= 0"]),
-    ("plugin_samples:Raises", ["broken on purpose"]),
-    ("plugin_samples:NoBrtf", ["no callable brtf"]),
-    ("plugin_samples:Missing", ["has no attribute 'Missing'"]),
+    (f"{PLUGINS}:WrongShape", ["shape", "expected"]),
+    (f"{PLUGINS}:Negative", ["expected finite values >= 0"]),
+    (f"{PLUGINS}:Raises", ["broken on purpose"]),
+    (f"{PLUGINS}:NoBrtf", ["no callable brtf"]),
+    (f"{PLUGINS}:Missing", ["has no attribute 'Missing'"]),
     ("no_such_module_xyz:Thing", ["cannot import module 'no_such_module_xyz'"]),
 ])
 def test_broken_plugins_fail_with_a_message_naming_them(spec, words):
@@ -48,7 +53,7 @@ def test_broken_plugins_fail_with_a_message_naming_them(spec, words):
 
 
 def test_plugin_tau_outside_0_1_is_rejected():
-    s = get_sample("plugin_samples:BadTau")
+    s = get_sample(f"{PLUGINS}:BadTau")
     with pytest.raises(PluginError, match="expected 0..1"):
         s.tau_dh(10.0)
 

@@ -155,7 +155,7 @@ def aerogel_tau_by_adaptive_quadrature(theta_in_deg: float) -> tuple[float, floa
 def test_aerogel_tau_to_1e_9_relative_against_an_adaptive_quadrature_split_at_its_kinks(theta):
     """The 800 x 1024 quadrature above is limited by the kinks (3e-7 absolute, 7.5e-5
     relative at 89 deg); split at them, the integral of brtf() agrees with the closed form
-    to ~1e-15 (measured), well inside the issue's 1e-5 relative."""
+    to ~1e-15 (measured), well inside the 1e-5 relative asked of the truth."""
     s = Aerogel()
     assert s.singular_flux(incidence(theta, 0.0))[0] == 0.0    # nothing transmitted outside brtf()
     tau, err = aerogel_tau_by_adaptive_quadrature(theta)

@@ -12,7 +12,7 @@ from gonio_sim.lamp import Lamp, SPLIT_FRACTION, reference_share
 from gonio_sim.optics import evaluate
 from gonio_sim.physical_plant import PhysicalPlant, make_plant
 from gonio_sim.samples import Empty, Lambert
-from rigsession import Session
+from .rigsession import Session
 
 LSB_V = el.ADC_FULL_SCALE_V / 2**23
 
