@@ -6,12 +6,21 @@ into the same classes.
 Conventions (DESIGN.md 3): directions in the sample frame, theta from the front
 normal +z in [0, 180] degrees (theta_out > 90 is transmission), phi counter-clockwise
 from +x seen from the front, in [0, 360).  BRTF in 1/sr.
+
+Faces: the sample frame belongs to the sample, so turning the sample over turns its
+frame with it.  An incidence on the back face (face = "back") is described in the
+frame of the back face -- z its outward normal, the front frame turned 180 deg about
+y: (x, y, z)_back = (-x, y, -z)_front -- so the same code reduces, integrates and
+plots either face, and BRTF(theta_out > 90) is always transmission *through* the
+sample from the lit face.
 """
 from __future__ import annotations
 
 import dataclasses
 
 import numpy as np
+
+FACES = ("front", "back")
 
 
 @dataclasses.dataclass
@@ -54,8 +63,11 @@ class IncidenceBRTF:
     solid_angle_sr: np.ndarray | None = None  # (N,) Voronoi cell of each point in its hemisphere
     tau: TauBudget | None = None  # transmission hemisphere (theta_out >= 90)
     rho: TauBudget | None = None  # reflection hemisphere (theta_out <= 90)
+    face: str = "front"           # the lit face: "front" or "back" (directions in that face's frame)
 
     def __post_init__(self):
+        if self.face not in FACES:
+            raise ValueError(f"face {self.face!r}: expected one of {', '.join(FACES)}")
         for name in ("theta_out_deg", "phi_out_deg", "brtf", "sigma"):
             setattr(self, name, np.asarray(getattr(self, name), dtype=float))
         n = self.brtf.shape

@@ -9,7 +9,7 @@ from pathlib import Path
 import h5py
 
 from .raw import FORMAT as RAW_FORMAT
-from .reduced import FORMAT as REDUCED_FORMAT
+from .reduced import FORMAT as REDUCED_FORMAT, FORMATS_READ as REDUCED_FORMATS
 
 REDUCED, RAW, TEXT = "reduced", "raw", "text"
 EXPECTED = f"a reduced file ({REDUCED_FORMAT}), a raw file ({RAW_FORMAT}) or pab-opto text files"
@@ -32,7 +32,7 @@ def file_kind(path) -> str:
             fmt = h.attrs.get("format")
     except OSError as e:
         raise InputKindError(f"{path} looks like an HDF5 file but cannot be opened ({e}); expected {EXPECTED}") from e
-    if fmt == REDUCED_FORMAT:
+    if fmt in REDUCED_FORMATS:
         return REDUCED
     if fmt == RAW_FORMAT:
         return RAW

@@ -1,4 +1,4 @@
-"""The reduced HDF5 file (docs/formats.md, format gonio-reduced/1).
+"""The reduced HDF5 file (docs/formats.md, format gonio-reduced/2).
 
     /                     attrs: format, sample_name, raw_file, calibration (JSON), metadata (JSON)
     /incidence_KK         attrs: theta_in_deg, phi_in_deg, tau (JSON TauBudget), rho (JSON or "null")
@@ -16,7 +16,9 @@ import numpy as np
 
 from ..brtf import IncidenceBRTF, ReducedRun, TauBudget
 
-FORMAT = "gonio-reduced/1"
+FORMAT = "gonio-reduced/2"
+# /1 had no face per incidence: every incidence was on the front face
+FORMATS_READ = ("gonio-reduced/1", FORMAT)
 
 
 class ReducedFileError(ValueError):
@@ -79,6 +81,7 @@ def write_reduced(path, run: ReducedRun, calibration: dict | None = None, grids:
         for k, inc in enumerate(run.incidences):
             g = f.create_group(f"incidence_{k:02d}")
             g.attrs["theta_in_deg"], g.attrs["phi_in_deg"] = inc.theta_in_deg, inc.phi_in_deg
+            g.attrs["face"] = inc.face
             g.attrs["tau"], g.attrs["rho"] = budgets[k]
             for name in ("theta_out_deg", "phi_out_deg", "brtf", "sigma"):
                 g.create_dataset(name, data=getattr(inc, name), compression="gzip", shuffle=True)
@@ -100,8 +103,9 @@ def read_reduced(path) -> ReducedRun:
     except OSError as e:
         raise ReducedFileError(f"{path} is not an HDF5 file: {e}") from e
     with f:
-        if f.attrs.get("format") != FORMAT:
-            raise ReducedFileError(f"{path} has format {f.attrs.get('format')!r}, expected {FORMAT!r} "
+        if f.attrs.get("format") not in FORMATS_READ:
+            raise ReducedFileError(f"{path} has format {f.attrs.get('format')!r}, expected one of "
+                                   f"{', '.join(FORMATS_READ)} "
                                    f"(a raw file? reduce it first: gonio reduce {path} -o brtf.h5)")
         incs = []
         for name in sorted(k for k in f if k.startswith("incidence_")):
@@ -110,7 +114,7 @@ def read_reduced(path) -> ReducedRun:
             inc = IncidenceBRTF(float(g.attrs["theta_in_deg"]), float(g.attrs["phi_in_deg"]), g["theta_out_deg"][()],
                                 g["phi_out_deg"][()], g["brtf"][()], g["sigma"][()],
                                 g["solid_angle_sr"][()] if "solid_angle_sr" in g else None,
-                                budget(g.attrs["tau"]), budget(g.attrs["rho"]))
+                                budget(g.attrs["tau"]), budget(g.attrs["rho"]), str(g.attrs.get("face", "front")))
             incs.append(inc)
         meta = json.loads(f.attrs["metadata"])
         meta["calibration"] = json.loads(f.attrs["calibration"])
