@@ -74,7 +74,7 @@ test: deps venv check-docs firmware-tests sil firmware pytest fuzz-short
 # regenerates docs/benchmarks.md from the JSON files.  A study that fails does not stop the
 # others; make bench fails at the end naming it.  BENCH_QUICK=1 passes --quick to every
 # study (a smoke run: its figures are not the study's); BENCH_STUDIES picks a subset.
-BENCH_STUDIES ?= throughput registration speed_vs_error tau_coverage reduction_scaling sim_speed
+BENCH_STUDIES ?= throughput registration speed_vs_error tau_coverage reduction_scaling sim_speed bsdf_chain incidence_choice
 BENCH_QUICK ?=
 BENCH_FLAGS := $(if $(filter-out 0 no false,$(BENCH_QUICK)),--quick)
 

@@ -26,6 +26,8 @@ STUDIES = [
     ("coverage", "tau_coverage.py", 4, "Uncertainty that means what it says: coverage of tau_dh +- 2 sigma"),
     ("reduction_scaling", "reduction_scaling.py", 5, "Reduction scaling: compute time against points per incidence"),
     ("sim_speed", "sim_speed.py", 6, "Simulator speed: wall time per minute of rig time at 2000 samples/s"),
+    ("bsdf_chain", "bsdf_chain.py", 7, "BSDF files from measured data against Radiance's chain: tau_dh and peaks"),
+    ("incidence_choice", "incidence_choice.py", 8, "Incidences chosen adaptively: tau_dh between the measured incidences"),
 ]
 
 # Per study, the tables to show: (heading, where the rows are, columns).  "Where" is a key
@@ -85,6 +87,31 @@ TABLES = {
             ("median_cpu_s.trapezoid", "trapezoid"), ("median_cpu_s.tau", "tau both ways"),
             ("median_cpu_s.grid", "grid"), ("median_cpu_s.total", "total"), ("median_s.total", "total wall"),
             ("median_cpu_s.fit", "cosgauss fit"), ("scipy_spherical_voronoi_areas_s", "scipy Voronoi areas")]),
+    ],
+    "bsdf_chain": [
+        ("Per route: over every sample and theta_in 0, 30, 60 deg", "summary", [
+            "method", "files", ("max_abs_tau_error", "max abs tau_dh error (%)", 100.0),
+            ("median_abs_tau_error", "median abs tau_dh error (%)", 100.0),
+            ("max_peak_deg", "max peak displacement (deg)"), ("median_kB", "median file (kB)")]),
+        ("File size against error, per sample and route", "size_against_error", [
+            "sample", "method", ("kB", "file (kB)"), ("max_abs_tau_error", "max abs tau_dh error (%)", 100.0),
+            ("max_peak_deg", "max peak displacement (deg)")]),
+        ("Every file and incidence (tau by the room of gonio.export.radiance_room; file: Radiance's SDdirectHemi)",
+         "rows", ["sample", "method", ("theta_in_deg", "theta_in (deg)"), ("tau_truth", "tau_dh truth"),
+                  ("tau_error", "room error (%)", 100.0), ("tau_file_error", "file error (%)", 100.0),
+                  ("peak_kind", "peak"), ("peak_deg", "peak off (deg)"), ("bytes", "bytes"), ("write_s", "write (s)")]),
+    ],
+    "incidence_choice": [
+        ("Per sample: the rule's tau_dh from the incidences it chose, and from 0, 30, 60 deg alone", "rows", [
+            "sample", ("phi_in_deg", "phi_in (deg)"), "incidences", ("rule_met", "tolerance met"),
+            ("max_abs_rel_error", "max error at the checks (%)", 100.0),
+            ("worst_rel_error_1_to_80", "worst 1..80 deg (%)", 100.0), ("worst_at_deg", "at (deg)"),
+            ("dense_within_2_sigma", "1..80 deg within 2 sigma (%)", 100.0),
+            ("demo_max_abs_rel_error_inside", "0/30/60: max error to 60 deg (%)", 100.0),
+            ("demo_max_abs_rel_error", "0/30/60: with 70, 80 (%)", 100.0),
+            ("model_max_abs_tau_rel_error", "model tau_dh max error (%)", 100.0),
+            ("model_max_brtf_rel_rms", "model BRTF rel. rms (%)", 100.0),
+            ("model_demo_max_abs_tau_rel_error", "model from 0/30/60 (%)", 100.0), "theta_in_deg"]),
     ],
     "sim_speed": [
         ("Runs", "runs", [

@@ -52,6 +52,7 @@ STRATEGIES = [
     ("adaptive 5 %", "adaptive", {"threshold": 0.05, "depth": 1, "rate_hz": 500}),
     ("adaptive 1 %", "adaptive", {"threshold": 0.01, "depth": 1, "rate_hz": 500}),
     ("refine", "refine", {}),
+    ("features", "features", {}),
 ]
 # where uniform at 2 deg is still far from 1 %, finer grids find the rig time it needs
 FINE_UNIFORM = {"clear": [1.0, 0.5], "honeycomb": [1.0, 0.5]}

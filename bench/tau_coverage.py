@@ -83,7 +83,20 @@ DIAGNOSIS = (
     "neighbouring incidences; this configuration has one incidence, so the term is None here.  The fix that "
     "removes it: a beam-angle monitor on the reference branch (a lens and a quadrant diode in its focal "
     "plane: it sees the tilt and not the shift; docs/hardware.md).  Lambert's -3e-5 bias of tau (pull mean "
-    "-0.38; +12 ppm mean gain error over seeds 0-19) is unexplained")
+    "-0.38; +12 ppm mean gain error over seeds 0-19) is unexplained.  "
+    "Which term makes the smooth samples over-covered (seeds 200-205, measured after these and reduced "
+    "with the same rule fed the simulator's exact instrument BRTF at each run's own directions): the "
+    "discretisation term.  Aerogel's P2 value is 1.2e-5..1.3e-5 off where sigma_discretisation says 7.7e-5 "
+    "(6x), polymer's 7e-5..1e-4 against 2.2e-4..4e-4 (2-5x): between h and 2h the P2 value's error falls "
+    "nearer h^4 than h^2 at refine's spacings, so max |half - whole| / 3 overstates it; in the runs whose "
+    "rasters agree, where it dominates, aerogel's pulls have rms 0.35 and polymer's 0.42.  The lamp term "
+    "is about right (runs whose rasters disagree: pull rms lambert 0.75, aerogel 0.81, polymer 0.72, clear "
+    "1.18).  A third level of lines (4h) did not give a sound order on refine's uneven lines (aerogel seed "
+    "200: D2/D1 2.1 and 8.0), so the term is unchanged.  The pointing is not observable from the opening "
+    "and closing rasters: over 400 seeds of the simulated lamp the best linear estimate of the tilt from "
+    "the beam centre leaves 0.85 of its rms (0.0102 of 0.0119 deg per axis; of a change between two "
+    "rasters 0.86), the lateral shift's parallax being as large and independent; the angle monitor is "
+    "not built")
 NOMINAL_2SIGMA = 0.9545   # P(|z| <= 2) of a normal pull
 TERMS = ("sigma_statistical", "sigma_reference", "sigma_discretisation", "sigma_missing")
 

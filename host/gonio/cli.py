@@ -6,7 +6,7 @@
     gonio measure  --sample NAME --theta-in 0,30,60 --strategy S -o run.h5
     gonio reduce   run.h5 -o brtf.h5 [--lamp-stability lamp.json]
     gonio lamp-stability RAW... -o lamp.json     the rig's arc-jump rate and change per jump
-    gonio integrate FILE... [--json]              tau_dh +- sigma per incidence
+    gonio integrate FILE... [--json]              tau_dh and rho_dh +- sigma per incidence
     gonio fit      FILE --model cosgauss -o fit.json
     gonio export   FILE --format F -o OUT [--fit fit.json]
     gonio plot     FILE [--fit fit.json] -o DIR
@@ -68,9 +68,16 @@ def _banner(console, spec) -> None:
         console.print(f"rig on {spec.describe()}")
 
 
+# what `gonio plan` and `gonio measure` scan with unless --strategy says otherwise: the
+# one that is right on every kind of material measured (docs/benchmarks.md, study 3)
+DEFAULT_STRATEGY = "features"
+
+
 def _strategy(name: str, args):
     from .scan.strategies import make_strategy
-    return make_strategy(name, rate_hz=args.rate, spacing_deg=getattr(args, "spacing", None))
+    return make_strategy(name, rate_hz=args.rate, spacing_deg=getattr(args, "spacing", None),
+                         sides=getattr(args, "sides", None),
+                         retro_exclusion_deg=getattr(args, "retro_exclusion_deg", None))
 
 
 # -- commands -------------------------------------------------------------------------------
@@ -144,6 +151,14 @@ def load_plan(path: str):
         raise UsageError(f"--plan {e}") from e
 
 
+# --theta-in auto: incidences chosen as the run goes (scan/incidences.py, docs/measuring.md)
+AUTO_THETA_IN = "auto"
+DEFAULT_INCIDENCE_TOLERANCE = 0.01
+
+# --faces: the faces measured, in order (the sample goes in front face first)
+FACE_CHOICES = {"front": ("front",), "back": ("back",), "both": ("front", "back")}
+
+
 def cmd_measure(args) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -152,7 +167,8 @@ def cmd_measure(args) -> int:
     console = _console(args)
     if args.plan:
         given = [o for o, v in (("--theta-in", args.theta_in), ("--strategy", args.strategy),
-                                ("--spacing", args.spacing), ("--phi-in", args.phi_in)) if v is not None]
+                                ("--spacing", args.spacing), ("--phi-in", args.phi_in), ("--sides", args.sides),
+                                ("--retro-exclusion-deg", args.retro_exclusion_deg)) if v is not None]
         if given:
             raise UsageError(f"--plan replays a saved plan, whose incidences and sweeps are given: "
                              f"{', '.join(given)} cannot go with it")
@@ -162,14 +178,28 @@ def cmd_measure(args) -> int:
         args.phi_in = plan.incidences[0][1]
     elif args.theta_in is None:
         raise UsageError("give --theta-in (e.g. 0,30,60), or --plan plan.json to replay a saved plan")
+    elif args.theta_in.strip().lower() == AUTO_THETA_IN:
+        from .scan.incidences import start_incidences
+        if not 0.0 < args.theta_max < 90.0:
+            raise UsageError(f"--theta-max {args.theta_max:g}: expected a theta_in in (0, 90) deg")
+        thetas = start_incidences(args.theta_max)
+        strategy = None
     else:
         thetas = _floats(args.theta_in, "--theta-in")
         strategy = None
+    adaptive = args.theta_in is not None and args.theta_in.strip().lower() == AUTO_THETA_IN
+    if not adaptive and args.incidence_tolerance is not None:
+        raise UsageError("--incidence-tolerance is for --theta-in auto (incidences chosen as the run goes)")
+    tolerance = DEFAULT_INCIDENCE_TOLERANCE if args.incidence_tolerance is None else args.incidence_tolerance
+    if adaptive and not tolerance > 0:
+        raise UsageError(f"--incidence-tolerance {tolerance:g}: expected > 0 (e.g. 0.01 for 1 %)")
+    if adaptive and args.max_incidences < len(thetas):
+        raise UsageError(f"--max-incidences {args.max_incidences}: at least the {len(thetas)} a run starts from")
     args.phi_in = 0.0 if args.phi_in is None else args.phi_in
     out = Path(args.output)
     if out.exists():
         raise UsageError(f"{out} exists; choose another name (nothing measured is overwritten)")
-    strategy = strategy or _strategy(args.strategy or "uniform", args)
+    strategy = strategy or _strategy(args.strategy or DEFAULT_STRATEGY, args)
     spec = _spec(args, {"sample": args.sample, "seed": args.seed})
     if not spec.simulated and args.seed is not None:
         raise UsageError("--seed is for the simulator (--bus sim); a real rig has no seed")
@@ -178,7 +208,10 @@ def cmd_measure(args) -> int:
     # or a slow rate would leave the narrow reference beam with a few samples (Sigma 9 %
     # uncertain and tau 12 % low at 50 Hz)
     opts = MeasureOptions(args.sample, thetas, args.phi_in, notes=args.notes or "",
-                          peak_block=not args.no_peak_block)
+                          peak_block=not args.no_peak_block, faces=FACE_CHOICES[args.faces])
+    if adaptive:
+        opts = dataclasses.replace(opts, incidence_tolerance=tolerance, theta_max_deg=args.theta_max,
+                                   max_incidences=args.max_incidences)
     with Device(spec) as dev:
         with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("rig time ETA"),
                       TimeRemainingColumn(), console=console, disable=args.json) as progress:
@@ -193,23 +226,48 @@ def cmd_measure(args) -> int:
     return 0
 
 
+def _budgets(inc) -> dict:
+    """tau_dh and rho_dh of an incidence with their sigmas and budgets (None for a side
+    not measured): tau_dh, sigma, coverage, budget; rho_dh, rho_sigma, rho_coverage,
+    rho_budget."""
+    t, r = inc.tau, inc.rho
+    return {"tau_dh": None if t is None else t.value, "sigma": None if t is None else t.sigma,
+            "coverage": None if t is None else t.coverage, "budget": None if t is None else dataclasses.asdict(t),
+            "rho_dh": None if r is None else r.value, "rho_sigma": None if r is None else r.sigma,
+            "rho_coverage": None if r is None else r.coverage,
+            "rho_budget": None if r is None else dataclasses.asdict(r)}
+
+
+def _budget_text(row: dict, coverage: bool = False) -> str:
+    parts = []
+    for name, value, sigma, cov in (("tau_dh", row["tau_dh"], row["sigma"], row["coverage"]),
+                                    ("rho_dh", row["rho_dh"], row["rho_sigma"], row["rho_coverage"])):
+        if value is not None:
+            parts.append(f"{name} = {value:.5f} +- {sigma:.5f}" + (f" (coverage {cov:.4f})" if coverage else ""))
+    return ", ".join(parts)
+
+
 def cmd_reduce(args) -> int:
     from .reduce.lamp_stability import LampStability
     from .reduce.pipeline import reduce_run, reduction_warnings, write_reduction
     stability = LampStability.load(args.lamp_stability) if args.lamp_stability else None
     run, cal = reduce_run(args.raw, stability)
     write_reduction(args.output, run, cal)
-    rows = []
-    for inc in run.incidences:
-        t = inc.tau
-        rows.append({"theta_in_deg": inc.theta_in_deg, "phi_in_deg": inc.phi_in_deg, "points": len(inc.brtf),
-                     "tau_dh": t.value, "sigma": t.sigma, "budget": dataclasses.asdict(t)})
-    text = "\n".join(f"theta_in {r['theta_in_deg']:5.1f}: {r['points']:7d} points, tau_dh = {r['tau_dh']:.5f} "
-                     f"+- {r['sigma']:.5f}" for r in rows)
+    rows = [{"theta_in_deg": inc.theta_in_deg, "phi_in_deg": inc.phi_in_deg, "points": len(inc.brtf)}
+            | _budgets(inc) | {"face": inc.face} for inc in run.incidences]
+    faces = {r["face"] for r in rows} != {"front"}   # a run with the back face names the face of every row
+    text = "\n".join(f"{r['face'] + ' ' if faces else ''}theta_in {r['theta_in_deg']:5.1f}: {r['points']:7d} points, "
+                     f"{_budget_text(r)}" for r in rows)
+    reciprocity = run.metadata.get("reciprocity", {})
+    text += "".join(f"\nreciprocity, {p['kind']}: {p['a']['face']} incidence {p['a']['incidence']} at "
+                    f"({p['a']['theta_out_deg']:.1f}, {p['a']['phi_out_deg']:.1f}) / {p['b']['face']} incidence "
+                    f"{p['b']['incidence']} at ({p['b']['theta_out_deg']:.1f}, {p['b']['phi_out_deg']:.1f}): ratio "
+                    f"{p['ratio']:.4f} +- {p['ratio_sigma']:.4f} ({p['deviation_sigma']:+.1f} sigma)"
+                    for p in reciprocity.get("pairs", []))
     warnings = reduction_warnings(run, cal)
     text += "".join(f"\nwarning: {w}" for w in warnings)
     _emit(args, {"reduced_file": args.output, "incidences": rows, "warnings": warnings,
-                 "calibration": cal.summary()}, f"{text}\nreduced data in {args.output}")
+                 "calibration": cal.summary(), "reciprocity": reciprocity}, f"{text}\nreduced data in {args.output}")
     return 0
 
 
@@ -241,17 +299,16 @@ def cmd_integrate(args) -> int:
     rows = []
     for label, incs in read_labelled_incidences(args.files):
         for inc in incs:
-            if inc.tau is None:
+            if inc.tau is None and inc.rho is None:
                 inc = sphere.integrate_incidence(inc)
-            t = inc.tau
-            if t is None:
-                raise UsageError(f"{label}: theta_in {inc.theta_in_deg:g} deg has no point in the transmission "
-                                 f"hemisphere (theta_out >= 90 deg): there is no tau_dh to integrate")
-            rows.append({"file": str(label), "theta_in_deg": inc.theta_in_deg, "phi_in_deg": inc.phi_in_deg,
-                         "tau_dh": t.value, "sigma": t.sigma, "coverage": t.coverage,
-                         "budget": dataclasses.asdict(t)})
-    text = "\n".join(f"{Path(r['file']).name}: theta_in {r['theta_in_deg']:5.1f} phi_in {r['phi_in_deg']:5.1f}: "
-                     f"tau_dh = {r['tau_dh']:.5f} +- {r['sigma']:.5f} (coverage {r['coverage']:.4f})" for r in rows)
+            if inc.tau is None and inc.rho is None:
+                raise UsageError(f"{label}: theta_in {inc.theta_in_deg:g} deg has no point in either hemisphere "
+                                 f"that spans an area: there is no tau_dh or rho_dh to integrate")
+            rows.append({"file": str(label), "theta_in_deg": inc.theta_in_deg, "phi_in_deg": inc.phi_in_deg}
+                        | _budgets(inc) | {"face": inc.face})
+    faces = {r["face"] for r in rows} != {"front"}   # with the back face, every row names its face
+    text = "\n".join(f"{Path(r['file']).name}: {r['face'] + ' ' if faces else ''}theta_in {r['theta_in_deg']:5.1f} "
+                      f"phi_in {r['phi_in_deg']:5.1f}: {_budget_text(r, coverage=True)}" for r in rows)
     _emit(args, {"incidences": rows}, text)
     return 0
 
@@ -260,8 +317,8 @@ def cmd_fit(args) -> int:
     from .fit.run_fit import fit_run
     from .inputs import read_run
     run = read_run(args.files)
-    degree = args.degree if args.degree == "auto" else int(args.degree)
-    rf = fit_run(run, args.model, reflection_model=args.reflection_model, degree=degree)
+    degree = args.degree if args.degree in ("auto", "pchip") else int(args.degree)
+    rf = fit_run(run, args.model, reflection_model=args.reflection_model, degree=degree, face=args.face)
     # the residuals go into the file by default: `gonio plot --fit` draws its residual maps from them
     rf.write_json(args.output, include_residuals=not args.no_residuals)
     lines = [f"fit of {len(run.incidences)} incidences with {args.model} written to {args.output}"]
@@ -296,9 +353,17 @@ def cmd_export(args) -> int:
             raise UsageError("--theta-in is for --format directions")
         options["theta_in_deg"] = args.theta_in
     if args.tolerance is not None:
-        if args.format not in ("directions", "tensor-tree"):
-            raise UsageError("--tolerance is for --format directions and tensor-tree")
+        if args.format not in ("directions", "tensor-tree", "ttree-data"):
+            raise UsageError("--tolerance is for --format directions, tensor-tree and ttree-data")
         options["tolerance"] = args.tolerance
+    if getattr(args, "depth", None) is not None:
+        if args.format != "ttree-data":
+            raise UsageError("--depth is for --format ttree-data")
+        options["depth"] = args.depth
+    if getattr(args, "assume_symmetric", False):
+        if args.format != "klems-data":
+            raise UsageError("--assume-symmetric is for --format klems-data")
+        options["assume_symmetric"] = True
     res = write_export(args.format, args.output, model=model, run=run, **options)
     for w in res.get("warnings") or []:
         print(f"warning: {w}", file=sys.stderr)
@@ -339,13 +404,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(fn=cmd_home)
 
     def scan_opts(p, replay=False):
-        p.add_argument("--strategy", default=None if replay else "uniform",
-                       help="uniform (default), adaptive (the 1995 scheme) or refine")
-        p.add_argument("--theta-in", required=not replay, help="incidence angles in degrees, e.g. 0,30,60")
+        p.add_argument("--strategy", default=None if replay else DEFAULT_STRATEGY,
+                       help=f"{DEFAULT_STRATEGY} (default: docs/measuring.md, which strategy for which material), "
+                            f"refine, uniform or adaptive (the 1995 scheme)")
+        p.add_argument("--theta-in", required=not replay,
+                       help="incidence angles in degrees, e.g. 0,30,60; for measure also auto (chosen as the run "
+                            "goes: --incidence-tolerance, docs/measuring.md)")
         p.add_argument("--phi-in", type=float, default=None if replay else 0.0,
                        help="incidence azimuth in degrees (default 0)")
         p.add_argument("--rate", type=int, help="samples per second (default: the strategy's own)")
         p.add_argument("--spacing", type=float, help="sweep spacing in degrees (uniform)")
+        p.add_argument("--sides", choices=("transmission", "reflection", "both"), default=None,
+                       help="the hemispheres scanned: transmission (default), reflection or both "
+                            "(docs/measuring.md)")
+        p.add_argument("--retro-exclusion-deg", type=float, default=None,
+                       help="radius about the lamp direction x_in that the detector shadows, left out of the "
+                            "reflection scan and integrated as a hole (default 2.5; docs/measuring.md)")
 
     p = common(sub.add_parser("plan", help="print and cost a plan without a rig"), bus=False)
     scan_opts(p)
@@ -360,9 +434,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--notes", help="operator notes stored in the file")
     p.add_argument("--no-peak-block", action="store_true",
                    help="do not re-measure a delta-like peak as one block in one lamp state (docs/measuring.md)")
+    p.add_argument("--faces", choices=list(FACE_CHOICES), default="front",
+                   help="the sample's faces to measure: front (default), back, or both (every incidence on the "
+                        "front, then the operator turns the sample over, then on the back; docs/measuring.md)")
+    p.add_argument("--incidence-tolerance", type=float, default=None,
+                   help="with --theta-in auto: add incidences until the interpolation of tau_dh between them is "
+                        f"uncertain by less than this (relative; default {DEFAULT_INCIDENCE_TOLERANCE:g})")
+    p.add_argument("--theta-max", type=float, default=80.0,
+                   help="with --theta-in auto: the largest theta_in the interpolation must cover (default 80)")
+    p.add_argument("--max-incidences", type=int, default=12,
+                   help="with --theta-in auto: stop at this many incidences per face (default 12)")
     p.add_argument("-o", "--output", required=True, help="raw HDF5 file to write")
     p.set_defaults(fn=cmd_measure)
-    p = common(sub.add_parser("reduce", help="raw file to BRTF with sigmas and tau_dh"), bus=False)
+    p = common(sub.add_parser("reduce", help="raw file to BRTF with sigmas, tau_dh and rho_dh"), bus=False)
     p.add_argument("raw")
     p.add_argument("-o", "--output", required=True)
     p.add_argument("--lamp-stability", metavar="FILE",
@@ -375,26 +459,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="JSON file for gonio reduce --lamp-stability")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     p.set_defaults(fn=cmd_lamp_stability)
-    p = common(sub.add_parser("integrate", help="tau_dh +- sigma of reduced or pab-opto files"), bus=False)
+    p = common(sub.add_parser("integrate", help="tau_dh and rho_dh +- sigma of reduced or pab-opto files"), bus=False)
     p.add_argument("files", nargs="+")
     p.set_defaults(fn=cmd_integrate)
     p = common(sub.add_parser("fit", help="fit a model per incidence and against theta_in (two-stage)"), bus=False)
     p.add_argument("files", nargs="+", help="reduced file, raw file, or pab-opto files")
     p.add_argument("--model", default="cosgauss", help="cosgauss, trans, lambert, ... (gonio.models)")
     p.add_argument("--reflection-model", help="a model for the reflection hemisphere too")
-    p.add_argument("--degree", choices=("auto", "1", "3"), default="auto",
-                   help="stage 2: each parameter linear or cubic in theta_in (default auto)")
+    p.add_argument("--degree", choices=("auto", "1", "3", "pchip"), default="auto",
+                   help="stage 2: each parameter linear or cubic in 1 - cos(theta_in), or pchip: piecewise cubic "
+                        "through the fitted values (default auto; docs/exports.md)")
     p.add_argument("--no-residuals", action="store_true",
                    help="leave the per-point residuals out of fit.json (gonio plot then draws no residual maps)")
+    p.add_argument("--face", choices=("front", "back"), default="front",
+                   help="the face whose incidences the model describes (default front; a run of both faces "
+                        "has a model per face)")
     p.add_argument("-o", "--output", required=True, help="fit.json to write")
     p.set_defaults(fn=cmd_fit)
     p = common(sub.add_parser("export", help="files that Radiance and WINDOW read"), bus=False)
-    p.add_argument("files", nargs="*", help="reduced file (for pabopto, csv)")
-    p.add_argument("--format", required=True, help="radiance-cal, klems-xml, tensor-tree, pabopto, csv, directions")
+    p.add_argument("files", nargs="*", help="reduced file (for klems-data, ttree-data, pabopto, csv)")
+    p.add_argument("--format", required=True,
+                   help="radiance-cal, klems-xml, klems-data, tensor-tree, ttree-data, pabopto, csv, directions")
     p.add_argument("--fit", help="fit.json (for radiance-cal, klems-xml, tensor-tree, directions)")
+    p.add_argument("--assume-symmetric", action="store_true",
+                   help="klems-data without back-face data: take the back face for the front (Reflection Back)")
     p.add_argument("--theta-in", type=float, help="incidence for `directions` (default 0)")
     p.add_argument("--tolerance", type=float,
-                   help="directions, tensor-tree: interpolation error allowed, a fraction of the maximum (default 0.02)")
+                   help="directions, tensor-tree: interpolation error allowed, a fraction of the maximum (default 0.02); "
+                        "ttree-data: the share of any incidence's flux the tree's reduction may move (default 0.02)")
+    p.add_argument("--depth", type=int,
+                   help="ttree-data: log2 of the tree's finest grid (default 6 for rank 3, 5 for rank 4)")
     p.add_argument("-o", "--output", required=True)
     p.set_defaults(fn=cmd_export)
     p = common(sub.add_parser("plot", help="mountain views, in-plane cuts, parameters, residuals (PNG)"), bus=False)

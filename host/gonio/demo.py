@@ -33,6 +33,9 @@ SAMPLES = {  # sample -> (strategy, extra arguments, incidences): aerogel is smo
     "aerogel": ("uniform", ["--spacing", "8"], "0,30,60"),
     "honeycomb": ("refine", [], "0,5"),
 }
+# a whole measurement: both hemispheres of both faces, so the BSDF files hold all four
+# matrices from the data themselves (Tf, Rf, Tb, Rb)
+WHOLE = ["--sides", "both", "--faces", "both"]
 
 
 def gonio(*args, capture=True) -> dict | None:
@@ -44,9 +47,9 @@ def gonio(*args, capture=True) -> dict | None:
     return None
 
 
-def truth(sample: str, theta_in: float) -> dict:
+def truth(sample: str, theta_in: float, face: str = "front") -> dict:
     gs = shutil.which("gonio-sim", path=str(Path(sys.executable).parent)) or "gonio-sim"
-    out = subprocess.run([gs, "truth", "--sample", sample, "--theta-in", str(theta_in), "--json"],
+    out = subprocess.run([gs, "truth", "--sample", sample, "--theta-in", str(theta_in), "--face", face, "--json"],
                          check=True, capture_output=True, text=True)
     return json.loads(out.stdout)
 
@@ -68,13 +71,14 @@ def pipeline(out: Path, k: int, sample: str, thetas: str) -> dict:
     stages = {}
     t = time.monotonic()
     run_logged([sys.executable, "-m", "gonio.cli", "measure", "--sample", sample, "--theta-in", thetas,
-                "--strategy", strategy, "--seed", str(k + 1), "-o", str(raw), *extra], log)
+                "--strategy", strategy, "--seed", str(k + 1), "-o", str(raw), *WHOLE, *extra], log)
     stages["measure"] = time.monotonic() - t
     with __import__("h5py").File(raw, "r") as f:
         rig_s = float(f.attrs["rig_time_s"])
     print(f"   {sample}: measured, {rig_s:.0f} s of rig time ({strategy} strategy) in {stages['measure']:.0f} s wall")
     t = time.monotonic()
-    points = {inc["theta_in_deg"]: inc["points"] for inc in gonio("reduce", str(raw), "-o", str(red))["incidences"]}
+    points = {(inc.get("face", "front"), inc["theta_in_deg"]): inc["points"]
+              for inc in gonio("reduce", str(raw), "-o", str(red))["incidences"]}
     stages["reduce"] = time.monotonic() - t
     t = time.monotonic()
     integrated = gonio("integrate", str(red))["incidences"]
@@ -83,8 +87,13 @@ def pipeline(out: Path, k: int, sample: str, thetas: str) -> dict:
     gonio("plot", str(red), "-o", str(out / "plots" / sample), capture=False)
     gonio("export", str(red), "--format", "csv", "-o", str(out / "exports" / f"{sample}.csv"))
     gonio("export", str(red), "--format", "pabopto", "-o", str(out / "exports" / f"{sample}_pabopto"))
-    stages["plot and export"] = time.monotonic() - t
     exports = {}
+    # the complete BSDF from the measured data: all four matrices, peaks kept (docs/exports.md)
+    exports[f"{sample} klems-data"] = gonio("export", str(red), "--format", "klems-data",
+                                            "-o", str(out / "exports" / f"{sample}_klems_data.xml"))
+    exports[f"{sample} ttree-data"] = gonio("export", str(red), "--format", "ttree-data",
+                                            "-o", str(out / "exports" / f"{sample}_ttree_data.xml"))
+    stages["plot and export"] = time.monotonic() - t
     if sample == "aerogel":
         # the aerogel's model and the files simulation programs read
         t = time.monotonic()
@@ -94,17 +103,22 @@ def pipeline(out: Path, k: int, sample: str, thetas: str) -> dict:
         for fmt, name in (("radiance-cal", "aerogel.cal"), ("klems-xml", "aerogel_klems.xml"),
                           ("tensor-tree", "aerogel_ttree.xml"), ("directions", "aerogel_directions.txt")):
             more = ["--theta-in", "30"] if fmt == "directions" else []
-            exports[fmt] = gonio("export", "--format", fmt, "--fit", str(fit), "-o", str(out / "exports" / name),
-                                 *more)
+            exports[f"aerogel {fmt}"] = gonio("export", "--format", fmt, "--fit", str(fit),
+                                              "-o", str(out / "exports" / name), *more)
         stages["fit and simulation files"] = time.monotonic() - t
     rows = []
     for inc in integrated:
-        tr = truth(sample, inc["theta_in_deg"])
-        z = (inc["tau_dh"] - tr["tau_dh"]) / inc["sigma"] if inc["sigma"] > 0 else float("inf")
-        rows.append({"sample": sample, "theta_in_deg": inc["theta_in_deg"], "points": points[inc["theta_in_deg"]],
-                     "tau_dh": inc["tau_dh"],
-                     "sigma": inc["sigma"], "truth": tr["tau_dh"], "error": inc["tau_dh"] - tr["tau_dh"], "z": z,
-                     "budget": inc["budget"]})
+        face = inc.get("face", "front")
+        tr = truth(sample, inc["theta_in_deg"], face)
+        for quantity, value, sigma, true in (("tau_dh", inc["tau_dh"], inc["sigma"], tr["tau_dh"]),
+                                             ("rho_dh", inc.get("rho_dh"), inc.get("rho_sigma"), tr["rho_dh"])):
+            if value is None:
+                continue
+            z = (value - true) / sigma if sigma > 0 else float("inf")
+            rows.append({"sample": sample, "face": face, "quantity": quantity, "theta_in_deg": inc["theta_in_deg"],
+                         "points": points[(face, inc["theta_in_deg"])], "value": value, "sigma": sigma,
+                         "truth": true, "error": value - true, "z": z,
+                         "budget": inc["budget" if quantity == "tau_dh" else "rho_budget"]})
     return {"rows": rows, "rig_time_s": rig_s, "stages_wall_s": stages, "exports": exports}
 
 
@@ -130,19 +144,22 @@ def main(argv=None) -> int:
     stages = {s: d["stages_wall_s"] for s, d in done.items()}
 
     lines = ["# gonio demo: measured on the SIMULATED rig, beside the simulator's truth", "",
-             f"Wall time {time.monotonic() - t0:.0f} s.  tau_dh is the direct-hemispherical transmittance; "
-             "sigma the total one-sigma uncertainty (statistical, reference beam, discretisation, missing band).",
-             "", "| sample | theta_in | points | tau_dh | sigma | truth | error | error/sigma |",
-             "|---|---|---|---|---|---|---|---|"]
+             f"Wall time {time.monotonic() - t0:.0f} s.  Both faces, both hemispheres.  tau_dh is the "
+             "direct-hemispherical transmittance, rho_dh the reflectance; sigma the total one-sigma uncertainty "
+             "(statistical, reference beam, discretisation, missing band and the shadow about the lamp).",
+             "", "| sample | face | theta_in | points | quantity | value | sigma | truth | error | error/sigma |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['sample']} | {r['theta_in_deg']:g} | {r['points']} | {r['tau_dh']:.5f} | {r['sigma']:.5f} "
-                     f"| {r['truth']:.5f} | {r['error']:+.5f} | {r['z']:+.2f} |")
+        lines.append(f"| {r['sample']} | {r['face']} | {r['theta_in_deg']:g} | {r['points']} | {r['quantity']} "
+                     f"| {r['value']:.5f} | {r['sigma']:.5f} | {r['truth']:.5f} | {r['error']:+.5f} | {r['z']:+.2f} |")
     lines += ["", "Rig time: " + ", ".join(f"{s} {t:.0f} s" for s, t in measured.items()) + ".", "",
               "Wall time by stage (the two samples side by side): " + "; ".join(
                   f"{s}: " + ", ".join(f"{k} {v:.0f} s" for k, v in st.items()) for s, st in stages.items()) + ".",
               "",
-              "Files: raw (`*_raw.h5`) and reduced (`*.h5`) data, `aerogel_fit.json`, exports in `exports/` "
-              "(Radiance function file, Klems and tensor-tree BSDF XML, pab-opto files, CSV, a direction list), "
+              "Files: raw (`*_raw.h5`) and reduced (`*.h5`) data, `aerogel_fit.json`, exports in `exports/`: "
+              "per sample a four-matrix Klems BSDF and a tensor tree written from the measured data "
+              "(`*_klems_data.xml`, `*_ttree_data.xml`), pab-opto files and CSV; for the aerogel also the "
+              "model-based Radiance function file, Klems and tensor-tree files and a direction list; "
               "plots in `plots/`."]
     (out / "summary.md").write_text("\n".join(lines) + "\n")
     (out / "summary.json").write_text(json.dumps({"rows": rows, "rig_time_s": measured, "exports": exports,

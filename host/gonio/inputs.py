@@ -39,7 +39,7 @@ def read_labelled_incidences(paths) -> list[tuple[str, list[IncidenceBRTF]]]:
         run = read_pabopto(text_files)
         files_of = files_by_incidence(text_files)
         for inc in run.incidences:
-            names = files_of[(inc.theta_in_deg, inc.phi_in_deg)]
+            names = files_of[(inc.face, inc.theta_in_deg, inc.phi_in_deg)]
             out.append((", ".join(p.name for p in names), [inc]))
     return out
 

@@ -5,12 +5,16 @@
     .home_axes()          every axis enabled and homed
     .dark()               shutter closed, every gain stage at two detector positions
     .reference()          the holder emptied; the beam found, rastered, the lag calibrated
-    .insert_sample()      the sample in
+    .insert_sample()      the sample in, its front face toward the lamp
     .incidence(k)         the sample turned, the strategy's plans, the peak block
+    .next_incidence()     with --theta-in auto: the next theta_in the interpolation needs
+    .turn_sample()        the sample turned over: the next incidences are on its back face
     .closing_reference()  the holder emptied again: a second raster, the lamp check
     .finish()             the plan as executed, the shutter closed: a MeasureResult
 
-measure() runs them in that order; each step can be run alone on a connected device once
+measure() runs them in that order (with options.faces both, the front face's incidences,
+the turn, then the back face's: the same axis angles, since the sample frame turns with
+the sample); each step can be run alone on a connected device once
 the ones it needs have run.  Every sweep is in the raw file as soon as it completes (an
 interrupted run keeps what it measured), and the steps take what they need from what the
 executor returned.  Only the calibration reads the flushed file back: it is the
@@ -30,6 +34,7 @@ from .driver.acquisition import max_sample_rate_hz, set_shutter
 from .driver.axes import all_axes
 from .driver.device import Device, DeviceError
 from .driver.operator import Operator
+from .brtf import FACES
 from .execute import ExecutedSweep, Executor
 from .geometry import axes_for_incidence
 from .od_names import ADC_FULL_SCALE, EMCY_ERROR_RESET, GAIN_SETTLING_TIME, GAIN_TIME_CONSTANT, GAIN_TRANSIMPEDANCE
@@ -43,7 +48,9 @@ from .scan.detector_space import Frame
 from .scan.plan import Plan, PlanError, validate
 from .scan.standard import (FINDER_HALF_WIDTH_DEG, dark_plan, lag_calibration_plan, reference_finder_plan,
                             reference_plan)
-from .scan.strategy import Incidence, Look, Strategy, first_stage_plan
+from .scan.retro_shadow import specular_clear
+from .scan.strategy import (Incidence, Look, Strategy, first_stage_plan, retro_exclusion_of, scanned_sides,
+                            side_look)
 from .storage.raw import RawRun, RawWriter
 
 
@@ -57,6 +64,21 @@ class MeasureOptions:
     closing_reference: bool = True
     lag_calibration: bool = True
     peak_block: bool = True      # re-measure a delta-like peak in one lamp state (scan/peak_block.py)
+    faces: tuple[str, ...] = ("front",)   # the faces measured, in order, each at every theta_in
+    # incidences chosen adaptively (scan/incidences.py): with a tolerance, theta_in_deg are
+    # only the first ones; after them the run adds, one at a time, the theta_in where the
+    # interpolation of tau_dh (rho_dh) between the measured ones is least certain, until
+    # its estimated error is below the tolerance everywhere in [0, theta_max_deg] or the
+    # run has max_incidences on its first face
+    incidence_tolerance: float | None = None
+    theta_max_deg: float = 80.0
+    max_incidences: int = 12
+
+
+def run_incidences(options: MeasureOptions) -> list[tuple[str, float]]:
+    """(face, theta_in_deg) of each of the run's incidences, in the order measured: every
+    theta_in on the first face, then every one on the next (one turn of the sample)."""
+    return [(face, t) for face in options.faces for t in options.theta_in_deg]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,14 +123,28 @@ def checked_options(dev: Device, options: MeasureOptions, strategy: Strategy, sa
         options = dataclasses.replace(options, rate_hz=bus_max)
     for t in options.theta_in_deg:
         axes_for_incidence(t, options.phi_in_deg)
-    return options
+    if options.incidence_tolerance is not None:      # every incidence the rule may choose is settable
+        if not options.incidence_tolerance > 0 or options.max_incidences < len(options.theta_in_deg):
+            raise ValueError(f"incidence tolerance {options.incidence_tolerance} must be > 0 and max incidences "
+                             f"{options.max_incidences} at least the {len(options.theta_in_deg)} to start from")
+        axes_for_incidence(options.theta_max_deg, options.phi_in_deg)
+    faces = tuple(options.faces)
+    if not faces or any(f not in FACES for f in faces) or len(set(faces)) != len(faces):
+        raise ValueError(f"faces {list(faces)}: expected one or both of {', '.join(FACES)}, each once")
+    return dataclasses.replace(options, faces=faces)
 
 
 def run_metadata(dev: Device, options: MeasureOptions, strategy: Strategy) -> dict:
     """The raw file's root attributes when the run starts: the device's and the run's."""
     meta = device_metadata(dev) | {"sample_name": options.sample_name, "operator_notes": options.notes,
                                    "strategy": strategy.name, "theta_in_deg": options.theta_in_deg,
-                                   "phi_in_deg": options.phi_in_deg, "rate_hz": options.rate_hz}
+                                   "phi_in_deg": options.phi_in_deg, "rate_hz": options.rate_hz,
+                                   "faces": list(options.faces),
+                                   "incidence_faces": [face for face, _ in run_incidences(options)],
+                                   # the hemispheres scanned and the shadow about the lamp
+                                   # left out of them: the reduction reads both
+                                   "sides": list(scanned_sides(strategy)),
+                                   "retro_exclusion_deg": retro_exclusion_of(strategy)}
     if isinstance(strategy, Replay):
         meta["replayed_plan"] = strategy.source
     return meta
@@ -232,8 +268,13 @@ class Replay(Strategy):
         except PlanError as e:
             raise PlanError(f"{src}: {e}") from e
 
+    def face_sweeps(self, k: int) -> list:
+        """Incidence k of a run that measures the plan's incidences on each of its faces in
+        turn: the sweeps of the plan's incidence k modulo their number, as incidence k."""
+        return [dataclasses.replace(s, incidence=k) for s in self.sweeps_of(k % len(self.plan.incidences))]
+
     def plans(self, inc: Incidence):
-        yield Plan(self.sweeps_of(inc.index), [(inc.theta_in_deg, inc.phi_in_deg)], self.plan.strategy,
+        yield Plan(self.face_sweeps(inc.index), [(inc.theta_in_deg, inc.phi_in_deg)], self.plan.strategy,
                    self.plan.parameters)
 
 
@@ -241,10 +282,10 @@ def planned(strategy: Strategy, options: MeasureOptions) -> Plan:
     """The run's plan as known before it starts: a replayed plan whole, else each
     incidence's first stage (adaptive strategies refine from the data; a copy of the
     strategy is asked, so the run's own keeps no trace of it)."""
-    incidences = [(t, options.phi_in_deg) for t in options.theta_in_deg]
+    incidences = [(t, options.phi_in_deg) for _, t in run_incidences(options)]
     if isinstance(strategy, Replay):
-        return Plan([s for s in strategy.plan.sweeps if s.kind == "measure"], incidences, strategy.plan.strategy,
-                    strategy.plan.parameters)
+        return Plan([s for k in range(len(incidences)) for s in strategy.face_sweeps(k)], incidences,
+                    strategy.plan.strategy, strategy.plan.parameters)
     return first_stage_plan(copy.deepcopy(strategy), incidences)
 
 
@@ -294,6 +335,7 @@ class Measurement:
         if isinstance(strategy, Replay):   # the saved plan against this rig, before anything moves
             strategy.check({n: a.kinematics() for n, a in all_axes(dev).items()}, max_sample_rate_hz(dev))
         start_plan = planned(strategy, self.options)
+        self.plan_parameters = start_plan.parameters      # the strategy's (sides among them), kept in the executed plan
         meta = run_metadata(dev, self.options, strategy)
         self.electronics = Electronics.from_metadata(meta["electronics"])
         self.scales = {n: float(s) for n, s in dev.scales.items()}
@@ -315,6 +357,9 @@ class Measurement:
         self.half_width_deg: float | None = None          # of the opening raster, which the closing repeats
         self.cal: Calibration | None = None
         self._superseded: list[str] = []                  # the reference group's `superseded`
+        self.face: str | None = None                      # the sample's face toward the lamp; None: holder empty
+        self.looks: dict[int, Look] = {}                  # incidence -> its quick look (adaptive incidences only)
+        self.quick_values: dict[int, tuple] = {}          # incidence -> its quick (values, sigmas)
 
     def __enter__(self):
         return self
@@ -348,6 +393,7 @@ class Measurement:
         dark."""
         rate = self.options.rate_hz
         self.operator.remove_sample()
+        self._holding(None)
         self.say("reference beam: finding it, then a raster over it")
         found = self.ex.run(reference_finder_plan(rate))
         self.dark_level = dark_from_sweeps([e.record for e in self.dark_sweeps])
@@ -371,20 +417,42 @@ class Measurement:
         return cal
 
     def insert_sample(self) -> None:
+        """The sample into the holder, its front face toward the lamp."""
         self.operator.insert_sample(self.options.sample_name)
+        self._holding("front")
+
+    def turn_sample(self) -> None:
+        """The sample in the holder turned over (a half turn about its own y axis): the
+        incidences after it are on the other face, described in that face's frame.  An
+        event in the raw file says when."""
+        if self.face is None:
+            raise DeviceError("the sample holder is empty: insert the sample before turning it over")
+        self.operator.turn_sample(self.options.sample_name)
+        self._holding("back" if self.face == "front" else "front")
+        self.writer.add_event({"operator": "turn_sample", "face": self.face, "rig_time_s": self.dev.rig_time_s()})
+        self.say(f"the sample's {self.face} face is toward the lamp")
+
+    def _holding(self, face: str | None) -> None:
+        """What the holder holds now: the face toward the lamp, None when empty; every
+        sweep from now on records it (storage/raw.py)."""
+        self.face = self.writer.face = face
 
     def incidence(self, k: int) -> list[ExecutedSweep]:
         """Incidence k of options.theta_in_deg: the sample turned, the strategy's plans
         run, each after a quick look at what the ones before it measured, then the peak
         block (options.peak_block).  Needs the reference; returns the incidence's sweeps."""
         o = self.options
-        theta = o.theta_in_deg[k]
+        face, theta = run_incidences(o)[k]
+        if self.face != face:
+            raise DeviceError(f"incidence {k} is on the sample's {face} face, but the holder "
+                              f"{'is empty' if self.face is None else f'shows its {self.face} face'}: "
+                              f"{'insert the sample' if self.face is None else 'turn the sample over'} first")
         rot, swivel = axes_for_incidence(theta, o.phi_in_deg)
         inc = Incidence(k, theta, o.phi_in_deg, rot, swivel)
         measured = _IncidenceSweeps(self.writer.incidence_group(k), self.cal)
         self.writer.set_attrs(measured.group, theta_in_deg=theta, phi_in_deg=o.phi_in_deg, rotation_deg=rot,
-                              swivel_deg=swivel)
-        self.say(f"incidence {k}: theta_in {theta:g} deg, phi_in {o.phi_in_deg:g} deg "
+                              swivel_deg=swivel, face=face)
+        self.say(f"incidence {k}: {face} face, theta_in {theta:g} deg, phi_in {o.phi_in_deg:g} deg "
                  f"(rotation {rot:g}, swivel {swivel:g})")
         gen = self.strategy.plans(inc)
         plan = next(gen)
@@ -396,13 +464,70 @@ class Measurement:
                 plan = None
         if o.peak_block:
             self._peak_block(inc, measured)
+        if o.incidence_tolerance is not None:
+            self.looks[k] = measured.look()
         return measured.sweeps
+
+    def quick_hemispherical(self, k: int) -> tuple[list[float], list[float]]:
+        """tau_dh and/or rho_dh (the scanned sides) of incidence k and their sigmas, from its
+        quick look integrated on the sphere (gonio.sphere): the values the choice of the next
+        incidence needs, not the reduction's (no lamp drift, no peak-block selection)."""
+        from . import sphere
+        look = self.looks[k]
+        theta, phi = sphere.angles_deg_from_unit_vectors(look.x_out)
+        values, sigmas = [], []
+        for side in scanned_sides(self.strategy):
+            budget = sphere.hemisphere_integral(theta, phi, look.brtf, look.sigma, side).budget
+            values.append(budget.value)
+            sigmas.append(budget.sigma)
+        return values, sigmas
+
+    def next_incidence(self) -> float | None:
+        """With options.incidence_tolerance, after the first face's last incidence so far:
+        the theta_in where the interpolation between the measured incidences is least
+        certain (scan/incidences.py), appended to the run's incidences on that face; None
+        when the tolerance is met, the run has max_incidences, or it is not adaptive.  The
+        choice, with the quick values it was made from, is an event in the raw file."""
+        from .scan.incidences import interpolation_error, suggest_incidences
+        o = self.options
+        if o.incidence_tolerance is None:
+            return None
+        thetas = list(o.theta_in_deg)
+        for k in range(len(thetas)):
+            if k not in self.quick_values:
+                self.quick_values[k] = self.quick_hemispherical(k)
+        quick = [self.quick_values[k] for k in range(len(thetas))]
+        values = np.array([v for v, _ in quick])
+        sigmas = np.array([s for _, s in quick])
+        nxt = suggest_incidences(thetas, values, sigmas, o.incidence_tolerance, o.theta_max_deg)
+        grid = np.linspace(0.0, o.theta_max_deg, 161)
+        worst = float(np.max(interpolation_error(thetas, values, sigmas, grid)))
+        full = nxt is not None and len(thetas) >= o.max_incidences
+        event = {"incidence_choice": {"theta_in_deg": thetas, "values": values.tolist(), "sigmas": sigmas.tolist(),
+                                      "sides": list(scanned_sides(self.strategy)), "tolerance": o.incidence_tolerance,
+                                      "worst_interpolation_error": worst,
+                                      "next_theta_in_deg": None if full else nxt}}
+        self.writer.add_event(event)
+        if nxt is None:
+            self.say(f"incidences: interpolation within {100 * worst:.2g} % up to {o.theta_max_deg:g} deg "
+                     f"(tolerance {100 * o.incidence_tolerance:g} %) with {len(thetas)} incidences")
+            return None
+        if full:
+            self.say(f"incidences: {len(thetas)}, the most allowed; the interpolation is still uncertain by up to "
+                     f"{100 * worst:.2g} % (tolerance {100 * o.incidence_tolerance:g} %)")
+            return None
+        self.say(f"incidences: interpolation uncertain by up to {100 * worst:.2g} %: theta_in {nxt:g} deg added")
+        self.options = dataclasses.replace(o, theta_in_deg=thetas + [nxt])
+        self.writer.set_attrs(None, theta_in_deg=self.options.theta_in_deg,
+                              incidence_faces=[face for face, _ in run_incidences(self.options)])
+        return nxt
 
     def closing_reference(self) -> None:
         """The holder emptied again and the opening raster's beam rastered once more at
         0.2 deg: the lamp's change over the run (reduce/pipeline.py lamp_interpolation).
         Needs the reference."""
         self.operator.remove_sample()
+        self._holding(None)
         caz, cel = self.beam_deg
         closing = reference_plan(caz, cel, self.options.rate_hz, half_width_deg=self.half_width_deg,
                                  spacing_deg=0.2)
@@ -412,7 +537,8 @@ class Measurement:
     def finish(self) -> MeasureResult:
         """The plan as executed into the file, the shutter closed; what the run measured."""
         o = self.options
-        executed = Plan(self.ex.executed, [(t, o.phi_in_deg) for t in o.theta_in_deg], self.strategy.name)
+        executed = Plan(self.ex.executed, [(t, o.phi_in_deg) for _, t in run_incidences(o)], self.strategy.name,
+                        self.plan_parameters)
         self.writer.set_attrs(None, plan=json.loads(executed.to_json()), plan_status="executed",
                               rig_time_s=self.dev.rig_time_s())
         set_shutter(self.dev, False)
@@ -458,11 +584,20 @@ class Measurement:
                                           f"the last one is used"})
 
     def _peak_block(self, inc: Incidence, measured: _IncidenceSweeps) -> None:
-        """The incidence's delta-like peak, if it has one, measured again as one short block
-        until its check line agrees with itself (scan/peak_block.py); the accepted block is
-        recorded in the group's `peak_block` attribute, which the reduction reads."""
-        look = measured.look()
-        box = peak_block.find_peak_box(look, Frame(inc))
+        """Each scanned side's delta-like peak, if it has one, measured again as one short
+        block until its check line agrees with itself (scan/peak_block.py); the accepted
+        block is recorded in the group's attribute peak_block.record_attr(side), which the
+        reduction reads.  A specular peak that reaches into the detector's shadow is left to
+        the reduction's estimate (scan/retro_shadow.py)."""
+        radius = retro_exclusion_of(self.strategy)
+        for side in scanned_sides(self.strategy):
+            if side == peak_block.REFLECTION and not specular_clear(inc.theta_in_deg, radius):
+                continue
+            self._side_peak_block(inc, measured, Frame(inc, side, radius))
+
+    def _side_peak_block(self, inc: Incidence, measured: _IncidenceSweeps, frame: Frame) -> None:
+        look = side_look(measured.look(), frame)
+        box = peak_block.find_peak_box(look, frame, peak_block.background_factor(frame.side))
         if box is None:
             return
         group = measured.group
@@ -470,7 +605,7 @@ class Measurement:
         for attempt in range(1, peak_block.MAX_ATTEMPTS + 1):
             pos = self.ex.positions_deg()
             plan = peak_block.block_plan(look, inc, box, attempt, start_deg=(pos[3], pos[4]),
-                                         max_rate_hz=self.options.rate_hz)
+                                         max_rate_hz=self.options.rate_hz, frame=frame)
             if plan is None:
                 return
             names = measured.add(self.ex.run(plan, group_of=lambda s, g=group: g))
@@ -484,7 +619,8 @@ class Measurement:
                 self.writer.add_event({"incidence": group, "warning": f"peak block {attempt}: {e}; not used"})
                 return
             record["attempts"].append({"sweeps": names, "check": check.to_dict()})
-            self.say(f"  peak block {attempt}: {len(names)} sweeps over u {box.u_deg[0]:+.2f}..{box.u_deg[1]:+.2f}, "
+            self.say(f"  {'' if frame.side == peak_block.TRANSMISSION else frame.side + ' '}"
+                     f"peak block {attempt}: {len(names)} sweeps over u {box.u_deg[0]:+.2f}..{box.u_deg[1]:+.2f}, "
                      f"e {box.e_deg[0]:+.2f}..{box.e_deg[1]:+.2f} deg; check line {100 * check.change_rel:+.3f} %, "
                      f"{1e3 * check.shift_deg:+.2f} mdeg -> {'steady' if check.stable else 'the beam moved: again'}")
             if check.stable:
@@ -493,7 +629,7 @@ class Measurement:
             self.writer.add_event({"incidence": group, "warning": f"peak block: the beam moved in each of "
                                    f"{peak_block.MAX_ATTEMPTS} attempts; the last one is used"})
         record["accepted"] = record["attempts"][-1]["sweeps"]
-        self.writer.set_attrs(group, peak_block=record)
+        self.writer.set_attrs(group, **{peak_block.record_attr(frame.side): record})
 
 
 def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, progress=None, say=print,
@@ -504,8 +640,15 @@ def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, 
         m.dark()
         m.reference()
         m.insert_sample()
-        for k in range(len(m.options.theta_in_deg)):
+        k = 0
+        while k < len(run_incidences(m.options)):    # adaptive incidences lengthen the list as it runs
+            face, _ = run_incidences(m.options)[k]
+            if face != m.face:
+                m.turn_sample()
             m.incidence(k)
+            if face == m.options.faces[0] and k == len(m.options.theta_in_deg) - 1:
+                m.next_incidence()
+            k += 1
         if m.options.closing_reference:
             m.closing_reference()
         return m.finish()

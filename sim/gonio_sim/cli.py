@@ -1,6 +1,6 @@
 """The simulator's command line, `gonio-sim SUBCOMMAND ...`.
 
-    gonio-sim truth --sample aerogel --theta-in 30 [--phi-in 0] [--at 150 0 --at 170 0] [--json]
+    gonio-sim truth --sample aerogel --theta-in 30 [--phi-in 0] [--face back] [--at 150 0 --at 170 0] [--json]
 
 prints a sample's exact tau_dh and rho_dh for one incidence, its singular parts, and
 optionally its BRTF and instrument-averaged BRTF at given directions (theta_out,
@@ -20,27 +20,29 @@ from .samples import BUILTIN, get_sample
 def _cmd_truth(args) -> int:
     try:
         sample = get_sample(args.sample)
-        tau = truth.tau_dh(sample, args.theta_in, args.phi_in)
-        rho = truth.rho_dh(sample, args.theta_in, args.phi_in)
-        parts = truth.singular_parts(sample, args.theta_in, args.phi_in)
+        tau = truth.tau_dh(sample, args.theta_in, args.phi_in, face=args.face)
+        rho = truth.rho_dh(sample, args.theta_in, args.phi_in, face=args.face)
+        # the singular parts are described in the front frame: only for the front face
+        parts = truth.singular_parts(sample, args.theta_in, args.phi_in) if args.face == "front" else []
         rows = []
         if args.at:
             th = [a[0] for a in args.at]
             ph = [a[1] for a in args.at]
-            f = truth.brtf(sample, args.theta_in, args.phi_in, th, ph)
+            f = truth.brtf(sample, args.theta_in, args.phi_in, th, ph, face=args.face)
             inst = truth.instrument_brtf(sample, args.theta_in, args.phi_in, th, ph,
-                                         beam_diameter_mm=args.beam_diameter_mm)
+                                         beam_diameter_mm=args.beam_diameter_mm, face=args.face)
             rows = [{"theta_out_deg": t, "phi_out_deg": p, "brtf_sr": float(a), "instrument_brtf_sr": float(b)}
                     for t, p, a, b in zip(th, ph, f, inst)]
     except ValueError as e:
         print(f"gonio-sim truth: {e}", file=sys.stderr)
         return 2
     if args.json:
-        print(json.dumps({"sample": args.sample, "theta_in_deg": args.theta_in, "phi_in_deg": args.phi_in,
+        print(json.dumps({"sample": args.sample, "face": args.face, "theta_in_deg": args.theta_in,
+                          "phi_in_deg": args.phi_in,
                           "tau_dh": tau, "rho_dh": rho, "tau_plus_rho": tau + rho, "singular": parts,
                           "beam_diameter_mm": args.beam_diameter_mm, "directions": rows}, indent=2))
         return 0
-    print(f"sample {args.sample}, theta_in {args.theta_in:g} deg, phi_in {args.phi_in:g} deg")
+    print(f"sample {args.sample}, {args.face} face, theta_in {args.theta_in:g} deg, phi_in {args.phi_in:g} deg")
     print(f"tau_dh  {tau:.9f}")
     print(f"rho_dh  {rho:.9f}")
     print(f"absorbed {1.0 - tau - rho:.9f}")
@@ -70,6 +72,8 @@ def _add_truth(sub) -> None:
     p.add_argument("--at", nargs=2, type=float, action="append", metavar=("THETA_OUT", "PHI_OUT"),
                    help="a direction (degrees) at which to print the BRTF and its instrument average; repeatable")
     p.add_argument("--beam-diameter-mm", type=float, default=10.0)
+    p.add_argument("--face", choices=("front", "back"), default="front",
+                   help="the lit face; on the back, every angle is in the back face's frame (DESIGN.md 3)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_truth)
 

@@ -15,12 +15,16 @@ detector's true azimuth and elevation are the motor angles plus zero offsets, an
 sample normal may be tilted against the rotation stage's axis, so it wobbles as axis 1
 turns.  Sample-frame vectors are mapped to the lab by
     M = Rz(swivel) . Rx(rotation) . M0 . T(tilt),
-with M0 the zero pose above and T the tilt of the sample in its stage.
+with M0 the zero pose above and T the tilt of the sample in its stage; a sample turned
+over in its holder (RigGeometry.turned) adds TURN_OVER on the right, so that the frames
+stay the sample's front frame and a back-lit sample sees x_in with z < 0.
 
 The host package implements the same conventions independently; tests of one against
 the other can fail.  Everything here is vectorised numpy, radians inside.
 """
 from __future__ import annotations
+
+import copy
 
 import numpy as np
 
@@ -33,6 +37,9 @@ M0 = np.array([[0.0, 0.0, 1.0],
 SOURCE_DIRECTION_LAB = np.array([1.0, 0.0, 0.0])   # toward the lamp
 BEAM_BASIS_LAB = np.array([[0.0, 1.0, 0.0],        # cross-section axes of the beam
                            [0.0, 0.0, 1.0]])
+# the sample turned over in its holder: its front frame turned 180 deg about its y axis,
+# (x, y, z) -> (-x, y, -z), so the back face looks where the front face did
+TURN_OVER = np.diag([-1.0, 1.0, -1.0])
 
 
 def rot_x(a):
@@ -130,6 +137,16 @@ class RigGeometry:
         self.rad_per_step = np.array([np.pi / 180.0 / float(ax.increments_per_degree) for ax in axes])
         self.misalign_rad = np.deg2rad([misalign_az_deg, misalign_el_deg])
         self.tilt = tilt_matrix(np.deg2rad(tilt_deg), np.deg2rad(tilt_azimuth_deg))
+        self.turned_over = False
+
+    def turned(self) -> "RigGeometry":
+        """The same rig with the sample turned over in its holder (TURN_OVER): frames()
+        then gives every direction in the sample's own front frame, so a sample lit on
+        its back face sees x_in with z < 0, as the sample models describe it."""
+        other = copy.copy(self)
+        other.tilt = self.tilt @ TURN_OVER
+        other.turned_over = True
+        return other
 
     def angles_rad(self, steps):
         """(J, 4) physical axis angles in radians for (J, 4) motor increments, with the

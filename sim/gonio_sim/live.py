@@ -21,6 +21,8 @@ usual; it need not open a channel):
 
     < gonio_sim operator remove_sample >   empties the holder   -> < gonio_sim ok remove_sample holder empty >
     < gonio_sim operator insert_sample >   puts the sample back -> < gonio_sim ok insert_sample holder sample >
+    < gonio_sim operator turn_sample >     turns it over        -> < gonio_sim ok turn_sample holder sample
+                                                                   face front|back >
     < gonio_sim operator status >          asks                 -> < gonio_sim ok status holder empty|sample >
 
 and "< gonio_sim error WHY >" when the rig cannot (the test-signal plant has no holder).
@@ -167,17 +169,21 @@ class LiveServer:
     def control(self, words: list[str]) -> str:
         """The extension commands ("< gonio_sim ... >", see the module's doc); the reply."""
         hands = self.rig.operator
-        if len(words) == 2 and words[0] == "operator" and words[1] in ("remove_sample", "insert_sample", "status"):
+        actions = ("remove_sample", "insert_sample", "turn_sample", "status")
+        if len(words) == 2 and words[0] == "operator" and words[1] in actions:
             if words[1] != "status":
                 try:
                     getattr(hands, words[1])()
                 except RigError as e:
                     return f"< gonio_sim error {_one_line(e)} >"
-                self.log(f"operator: {'sample holder emptied' if hands.holder_empty else 'sample inserted'} "
-                         f"at {self.rig.now_us / 1e6:.3f} s of rig time")
-            return f"< gonio_sim ok {words[1]} holder {'empty' if hands.holder_empty else 'sample'} >"
+                done = ("sample holder emptied" if hands.holder_empty else
+                        f"sample turned over, {hands.face} face to the lamp" if words[1] == "turn_sample" else
+                        "sample inserted")
+                self.log(f"operator: {done} at {self.rig.now_us / 1e6:.3f} s of rig time")
+            face = f" face {hands.face}" if words[1] == "turn_sample" else ""
+            return f"< gonio_sim ok {words[1]} holder {'empty' if hands.holder_empty else 'sample'}{face} >"
         return f"< gonio_sim error unknown command {_one_line(' '.join(words))}; expected operator " \
-               f"remove_sample, insert_sample or status >"
+               f"remove_sample, insert_sample, turn_sample or status >"
 
     def _drop(self, c: _Client) -> None:
         with self.lock:

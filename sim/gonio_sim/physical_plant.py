@@ -58,6 +58,8 @@ class PhysicalPlant(Plant):
                              self.beam_current_a * self.beam_nominal.detector_solid_angle_sr)
         self._lamp_on = True                # a lamp failure puts it out (faults: lamp_failure)
         self._sample_optics = self.optics   # what the holder holds when the sample is in
+        self._face_optics = {"front": self.optics}   # the sample by the face that meets the beam
+        self.face = "front"
         self._empty_optics: Optics | None = None
         self._beam = self.beam_nominal
 
@@ -123,6 +125,22 @@ class PhysicalPlant(Plant):
         """Puts the rig's sample (back) into the holder."""
         self._sample_optics.set_beam(self._beam)
         self.optics = self._sample_optics
+
+    def turn_sample(self) -> str:
+        """Turns the sample in the holder over (180 deg about its own y axis,
+        RigGeometry.turned): the other face then meets the beam, and the sample is
+        evaluated with every direction mapped into its front frame.  Returns the face
+        that now meets the beam; ValueError when the holder is empty."""
+        if self.optics is not self._sample_optics:
+            raise ValueError("the sample holder is empty: insert the sample before turning it over")
+        self.face = "back" if self.face == "front" else "front"
+        optics = self._face_optics.get(self.face)
+        if optics is None:
+            optics = self._face_optics[self.face] = Optics(self.sample, self.geometry.turned(), self.beam_nominal,
+                                                           self.optics.scale)
+        self._sample_optics = optics
+        self.insert_sample()
+        return self.face
 
     def _normals(self) -> list:
         self._z = self._noise.standard_normal(NOISE_BLOCK).tolist()

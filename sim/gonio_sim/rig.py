@@ -58,6 +58,7 @@ class Operator:
     def __init__(self, rig: "Rig"):
         self._rig = rig
         self.holder_empty = False   # the rig starts with its sample in the holder
+        self.face = "front"         # the sample's face toward the lamp (turn_sample)
         self.log: list[tuple[int, str]] = []   # (virtual us, action) of every hand movement
 
     def _plant_call(self, name: str) -> None:
@@ -76,6 +77,18 @@ class Operator:
     def insert_sample(self) -> None:
         """Puts the rig's sample back into the holder."""
         self._plant_call("insert_sample")
+
+    def turn_sample(self) -> None:
+        """Turns the sample in the holder over, so that its other face meets the beam
+        (the plant's turn_sample: a half turn about the sample's own y axis)."""
+        fn = getattr(self._rig.plant, "turn_sample", None)
+        if fn is None:
+            raise RigError(f"the plant {type(self._rig.plant).__name__} has no sample holder (turn_sample)")
+        with self._rig.cond:
+            if self.holder_empty:
+                raise RigError("the sample holder is empty: insert the sample before turning it over")
+            self.face = fn()
+            self.log.append((self._rig.now_us, "turn_sample"))
 
 
 class Rig:

@@ -54,7 +54,9 @@ def degenerate_run():
 
 def test_degenerate_fits_reach_files_as_finite_numbers_or_not_at_all(tmp_path, degenerate_run):
     run, m = degenerate_run
-    rf = fit_run(run, "cosgauss", degree=1)
+    # 'auto': a4 falls linearly in theta_in itself (kinked at 0), which no line in the
+    # curves' even variable 1 - cos(theta_in) follows; auto takes the cubic through the points
+    rf = fit_run(run, "cosgauss", degree="auto")
     fits = {f.theta_in_deg: f for f in rf.fits}
     assert set(fits) == {0.0, 20.0, 40.0, 60.0}, [f.reason for f in rf.failures]
     for t in (40.0, 60.0):

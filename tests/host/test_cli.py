@@ -28,11 +28,13 @@ def test_every_command_has_help(cmd):
     (["measure", "--sample", "lambert", "--theta-in", "a,b", "-o", "x.h5"], "comma-separated numbers"),
     (["measure", "--sample", "lambert", "--theta-in", "0", "--rate", "5000", "-o", "x.h5"], "3333"),
     (["measure", "--sample", "lambert", "--theta-in", "0", "--strategy", "random", "-o", "x.h5"],
-     "expected one of adaptive, refine, uniform"),
+     "expected one of adaptive, features, refine, uniform"),
     (["status", "--bus", "can0"], "not a bus URI"),
     (["plan", "--strategy", "uniform", "--theta-in", "0", "--spacing", "0.001"], "0.05..30"),
     (["reduce", "missing.h5", "-o", "r.h5"], "missing.h5"),
     (["export", "--format", "klems-xml", "-o", "k.xml"], "--fit fit.json"),
+    (["measure", "--sample", "lambert", "--theta-in", "0", "--faces", "top", "-o", "x.h5"],
+     "argument --faces: invalid choice: 'top'"),
 ])
 def test_bad_input_is_refused_before_anything_moves(args, message, tmp_path):
     r = gonio(*args, cwd=tmp_path)
@@ -142,7 +144,7 @@ def test_integrate_refuses_an_hdf5_file_of_another_kind(tmp_path):
         f.attrs["format"] = "someone-else/3"
     r = gonio("integrate", str(tmp_path / "other.h5"))
     assert r.returncode == 2, r.stderr
-    assert "other.h5 is an HDF5 file of format 'someone-else/3'" in r.stderr and "gonio-raw/1" in r.stderr
+    assert "other.h5 is an HDF5 file of format 'someone-else/3'" in r.stderr and "gonio-raw/2" in r.stderr
 
 
 # -- gonio measure --plan: a saved plan replayed ---------------------------------------------

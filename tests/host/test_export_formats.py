@@ -24,7 +24,9 @@ def test_every_format_writes_from_the_cli_inputs(fitted):
     out = {}
     out["radiance-cal"] = write_export("radiance-cal", d / "m.cal", model=fit_json)
     out["klems-xml"] = write_export("klems-xml", d / "k.xml", model=fit_json, n_sub=4, n_incident=1)
+    out["klems-data"] = write_export("klems-data", d / "kd.xml", run=run)
     out["tensor-tree"] = write_export("tensor-tree", d / "t.xml", model=fit_json, depth=5)
+    out["ttree-data"] = write_export("ttree-data", d / "ttd.xml", run=run, depth=4)
     out["pabopto"] = write_export("pabopto", d / "pab", run=run)
     out["csv"] = write_export("csv", d / "points.csv", run=run)
     out["directions"] = write_export("directions", d / "dirs.txt", model=fit_json, theta_in_deg=30.0, tolerance=0.05)
@@ -32,7 +34,11 @@ def test_every_format_writes_from_the_cli_inputs(fitted):
     json.dumps(out, allow_nan=False)
     assert "fit.json" in (d / "m.cal").read_text()
     assert check_bsdf(d / "k.xml")["type"] == "Klems_Full"
+    assert check_bsdf(d / "kd.xml")["type"] == "Klems_Full"
+    assert out["klems-data"]["components"]["Transmission Front"] == "measured"
     assert check_bsdf(d / "t.xml")["type"] == "Isotropic_Tensor_Tree"
+    assert check_bsdf(d / "ttd.xml")["type"] == "Isotropic_Tensor_Tree"
+    assert out["ttree-data"]["rank"] == 3 and "Transmission Front" in out["ttree-data"]["components"]
     assert len(out["pabopto"]["paths"]) == 6
     assert out["directions"]["max_rel"] <= 0.05 * 1.05
 

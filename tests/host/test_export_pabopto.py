@@ -135,3 +135,52 @@ def test_transmission_and_reflection_files_of_one_incidence_merge(tmp_path):
     r = write(tmp_path, GOOD_HEADER + "20 0 0.05\n", "r.dat")
     run = read_pabopto([t, r])
     assert len(run.incidences) == 1 and run.incidences[0].brtf.size == 3
+
+
+def _laminate_run(faces=("front", "back"), thetas=(0.0, 30.0)):
+    """Points of the simulator's two-faced laminate, each incidence in its lit face's frame."""
+    from gonio_sim import truth
+    th = np.concatenate([np.arange(0.75, 89.5, 3.0), np.arange(91.5, 179.5, 3.0)])
+    tt, pp = (a.ravel() for a in np.meshgrid(th, np.arange(0.0, 360.0, 10.0), indexing="ij"))
+    incs = []
+    for face in faces:
+        for t_in in thetas:
+            f = truth.brtf("laminate", t_in, 0.0, tt, pp, face=face)
+            incs.append(IncidenceBRTF(t_in, 0.0, tt, pp, f, 0.01 * f, face=face))
+    return ReducedRun("laminate", incs)
+
+
+def test_a_back_face_incidence_is_written_from_behind_in_the_front_frame_and_read_back(tmp_path):
+    run = _laminate_run(thetas=(30.0,))
+    out = write_pabopto(run, tmp_path / "pab")
+    back_files = [p for p in out.paths if "_back_" in p.name]
+    assert len(back_files) == 2 and len(out.paths) == 4
+    text = back_files[0].read_text()
+    # pab-opto's frame is the front's: the back face's (30, 0) is lit from (150, 180)
+    assert "#intheta 150\n#inphi 180\n" in text and "#face back" in text
+    front_t = next(p for p in out.paths if "_T_theta" in p.name).read_text()
+    assert "#intheta 30\n#inphi 0\n" in front_t
+    assert any("one face at a time" in w for w in out.warnings)
+    again = read_pabopto(out.paths)
+    assert [(i.face, i.theta_in_deg, i.phi_in_deg) for i in again.incidences] == [("front", 30.0, 0.0),
+                                                                                   ("back", 30.0, 0.0)]
+    for inc, orig in zip(again.incidences, run.incidences):
+        order = np.lexsort((np.round(inc.phi_out_deg, 6), np.round(inc.theta_out_deg, 6)))
+        ref = np.lexsort((np.round(orig.phi_out_deg, 6), np.round(orig.theta_out_deg, 6)))
+        assert np.allclose(inc.theta_out_deg[order], orig.theta_out_deg[ref], atol=1e-7)
+        assert np.allclose(inc.brtf[order], orig.brtf[ref], rtol=1e-8)
+
+
+def test_radiance_reads_our_back_face_files_as_lit_from_behind(tmp_path):
+    """pabopto2bsdf takes theta_in > 90 as incidence from behind (bsdfrep.c: input_orient
+    = 1 - 2 (theta_in > 90)): our back face's transmission files alone give a BSDF lit
+    from -z into +z, and the two faces' files together are refused."""
+    from gonio.export.radiance_tools import RadianceToolError
+    out = write_pabopto(_laminate_run(), tmp_path / "pab", sides=("transmission",))
+    back = [p for p in out.paths if "_back_" in p.name]
+    front = [p for p in out.paths if "_back_" not in p.name]
+    header = lambda files: run_tool("pabopto2bsdf", ["-n", "1", *files], binary_output=True).stdout[:400]  # noqa: E731
+    assert b"IO_SIDES= -1 1\n" in header(back)
+    assert b"IO_SIDES= 1 -1\n" in header(front)
+    with pytest.raises(RadianceToolError, match="both sides"):
+        run_tool("pabopto2bsdf", ["-n", "1", *out.paths], binary_output=True)

@@ -42,8 +42,15 @@ def models():
                                                            "polyflat3.a3": [0.003], "cospowreal_scatter.b1": [0.3],
                                                            "cospowreal_scatter.b2": [5.0, 10.0],
                                                            "cospowreal_scatter.b3": [0.1], "cospowreal_scatter.b4": [80.0]})
+    # parameters as piecewise cubics through fitted values (fit/two_stage.py 'pchip')
+    from gonio.fit.two_stage import fit_parameter_curve
+    thetas = [0.0, 15.0, 30.0, 45.0, 60.0, 75.0]
+    piecewise = aerogel_like()
+    piecewise.transmission = SideModel(piecewise.transmission.model, [
+        fit_parameter_curve(c.name, thetas, c(np.array(thetas)) * (1.0 + 0.05 * np.sin(np.arange(6.0))),
+                            [0.01] * 6, degree="pchip") for c in piecewise.transmission.curves])
     return {"cosgauss": aerogel_like(), "lambert+gauss/cospow2+gauss": with_reflection, "trans": trans,
-            "polyflat3+cospowreal_scatter": poly}
+            "polyflat3+cospowreal_scatter": poly, "cosgauss piecewise": piecewise}
 
 
 @pytest.mark.parametrize("name", list(models()))

@@ -14,9 +14,9 @@ from gonio.models import make_model
 from gonio.models.two_stage import ParameterCurve, SideModel, TwoStageModel
 
 
-def two_stage(spec, coeffs, side="transmission", theta_range=(0.0, 89.0), **parts):
+def two_stage(spec, coeffs, side="transmission", theta_range=(0.0, 89.0), variable="1-cos", **parts):
     m = make_model(spec, side)
-    part = SideModel(m, [ParameterCurve(n, coeffs[n]) for n in m.param_names])
+    part = SideModel(m, [ParameterCurve(n, coeffs[n], variable=variable) for n in m.param_names])
     return TwoStageModel(theta_range, **{side: part}, **parts)
 
 
@@ -89,8 +89,8 @@ def test_parameters_are_held_outside_the_fitted_range_and_clipped_to_bounds():
     m = two_stage("cosgauss", {**AEROGEL_LIKE, "a5": [1.0, -1.2]}, theta_range=(0.0, 60.0))
     p60 = m.params_at("transmission", 60.0)
     assert np.array_equal(m.params_at("transmission", 85.0), p60)
-    assert p60[4] == pytest.approx(1.0 - 1.2 * 60 / 90)
-    m2 = two_stage("cosgauss", {**AEROGEL_LIKE, "a5": [1.0, -1.2]}, theta_range=(0.0, 80.0))
+    assert p60[4] == pytest.approx(1.0 - 1.2 * (1.0 - np.cos(np.radians(60.0))))     # x = 1 - cos(theta_in)
+    m2 = two_stage("cosgauss", {**AEROGEL_LIKE, "a5": [1.0, -1.5]}, theta_range=(0.0, 80.0))   # < 0 at 80
     assert m2.params_at("transmission", 80.0)[4] == make_model("cosgauss").lower[4]
 
 
@@ -104,8 +104,10 @@ def test_energy_violation_is_reported():
 
 def test_abbe_violation_is_reported_where_energy_is_conserved():
     # a lobe that every incidence sends toward the normal: each tau_dh ~ 0.4, but under a
-    # uniform sky the normal direction would shine with 0.5 pi = 1.57 times the sky
-    m = two_stage("gauss", {"amplitude": [0.5], "width_deg": [20.0], "tilt_deg": [0.0, -90.0]})
+    # uniform sky the normal direction would shine with 0.5 pi = 1.57 times the sky; the
+    # tilt -theta_in is a line in theta_in itself (kinked at 0, as such a lobe's tilt is)
+    m = two_stage("gauss", {"amplitude": [0.5], "width_deg": [20.0], "tilt_deg": [0.0, -90.0]},
+                  variable="theta/90")
     energy = check_energy(m, [0.0, 30.0, 60.0, 85.0])
     assert energy.ok, energy.violations
     abbe = check_abbe(m, [0.0, 30.0])
@@ -135,10 +137,12 @@ def test_negative_brtf_of_the_1995_aerogel_parameters_is_reported():
 
 def test_parameter_curve_degrees_and_their_notes():
     t = np.array([0.0, 20.0, 40.0, 60.0, 75.0])
-    lin = fit_parameter_curve("p", t, 0.3 + 0.002 * t, [1e-3] * 5)
-    assert lin.degree == 1 and lin(50.0) == pytest.approx(0.4)
-    cub = fit_parameter_curve("p", t, 0.3 + (t / 90) ** 3, [1e-3] * 5)
-    assert cub.degree == 3 and cub(50.0) == pytest.approx(0.3 + (50 / 90) ** 3)
+    u = 1.0 - np.cos(np.radians(t))                     # the curves' variable
+    u50 = 1.0 - np.cos(np.radians(50.0))
+    lin = fit_parameter_curve("p", t, 0.3 + 0.2 * u, [1e-3] * 5)
+    assert lin.degree == 1 and lin(50.0) == pytest.approx(0.3 + 0.2 * u50)
+    cub = fit_parameter_curve("p", t, 0.3 + u ** 3, [1e-3] * 5)
+    assert cub.degree == 3 and cub(50.0) == pytest.approx(0.3 + u50 ** 3)
     few = fit_parameter_curve("p", [0.0, 30.0], [1.0, 2.0], [0.1, 0.1], degree=3)
     assert few.degree == 1 and "lowered" in few.note
     with pytest.raises(ValueError, match="degree"):
@@ -154,8 +158,9 @@ def test_a_reflection_model_is_fitted_and_enters_the_energy_balance():
     refl = rf.fits_for("reflection")
     assert len(refl) == 4 and all(f.converged for f in refl)
     for f in refl:
-        assert f.params[0] == pytest.approx(0.1 + 0.05 * f.theta_in_deg / 90, abs=5 * f.sigma[0])
+        assert f.params[0] == pytest.approx(0.1 + 0.05 * (1.0 - np.cos(np.radians(f.theta_in_deg))),
+                                            abs=5 * f.sigma[0])
     row = next(r for r in rf.checks["energy"].rows if r["theta_in_deg"] == 45.0)
-    assert row["rho_dh"] == pytest.approx(0.1 + 0.05 * 0.5, rel=0.02)
+    assert row["rho_dh"] == pytest.approx(0.1 + 0.05 * (1.0 - np.cos(np.radians(45.0))), rel=0.02)
     assert row["total"] == pytest.approx(row["tau_dh"] + row["rho_dh"])
     assert any("rho_model" in r for r in rf.summary)

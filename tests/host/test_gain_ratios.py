@@ -20,7 +20,7 @@ def _trials(rates_of, n_trials=2000, seed=11):
         r = rates_of(rng)
         s = rng.uniform(2e-5, 8e-5, len(r))
         d = delta + r * e + rng.normal(0, s)
-        est, sig, n, _ = combine_pair(d, s, r, SIGMA_E)
+        est, sig, n, _, _ = combine_pair(d, s, r, SIGMA_E)
         clipped += n < len(r)
         pulls.append((est - delta) / sig)
         errors.append(est - delta)
@@ -60,7 +60,7 @@ def test_an_outlier_switch_is_clipped_and_a_single_switch_carries_the_prior():
     s = np.full(10, 3e-5)
     d = 1e-3 + rng.normal(0, 3e-5, 10)
     d[3] += 2e-3                       # a switch on a glitch
-    est, sig, n, _ = combine_pair(d, s, r, SIGMA_E)
+    est, sig, n, _, _ = combine_pair(d, s, r, SIGMA_E)
     assert n == 9 and abs(est - 1e-3) < 4 * sig
-    est1, sig1, n1, e1 = combine_pair(d[:1], s[:1], r[:1], SIGMA_E)
+    est1, sig1, n1, e1, _ = combine_pair(d[:1], s[:1], r[:1], SIGMA_E)
     assert n1 == 1 and abs(e1) < 1e-12 and sig1 == pytest.approx(np.hypot(3e-5, 10.0 * SIGMA_E))

@@ -17,7 +17,7 @@ from gonio.storage.reduced import write_reduced
 
 from ..hard_cases.rigrun import measure_run
 
-EXPECTED = "expected a reduced file (gonio-reduced/2), a raw file (gonio-raw/1) or pab-opto text files"
+EXPECTED = "expected a reduced file (gonio-reduced/2), a raw file (gonio-raw/2) or pab-opto text files"
 
 
 @pytest.fixture(scope="module")

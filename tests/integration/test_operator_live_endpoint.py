@@ -166,3 +166,37 @@ def test_gonio_measure_over_socketcand_takes_the_reference_on_the_empty_holder(t
     tau = run.incidences[0].tau.value
     truth_tau = truth.tau_dh("lambert", 0.0)
     assert abs(tau / truth_tau - 1) < 0.02, (tau, truth_tau)
+
+
+def test_over_socketcand_to_the_simulator_the_served_sample_is_turned_over():
+    from gonio_sim import registry
+    from gonio_sim.live import LiveServer
+    server = LiveServer(registry.make_rig(sample="laminate", seed=1), port=0).start()
+    try:
+        rec = _Recorder()
+        op = rec.operator(f"socketcand://{server.address[0]}:{server.address[1]}")
+        plant = server.rig.plant
+        front_optics = plant.optics
+        op.turn_sample("laminate")
+        assert server.rig.operator.face == "back" and plant.face == "back"
+        assert plant.optics is not front_optics and plant.optics.geometry.turned_over
+        assert rec.asked == [] and "turned over" in rec.said[-1] and "at the live endpoint" in rec.said[-1]
+        op.turn_sample("laminate")
+        assert plant.face == "front" and plant.optics is front_optics
+        op.remove_sample()                       # an empty holder has nothing to turn: the run stops
+        with pytest.raises(DeviceError, match="insert the sample before turning it over"):
+            op.turn_sample("laminate")
+    finally:
+        server.close()
+
+
+def test_over_a_real_socketcand_gateway_a_person_turns_the_sample():
+    gw = _FakeGateway()
+    try:
+        rec = _Recorder()
+        rec.operator(f"socketcand://{gw.address[0]}:{gw.address[1]}").turn_sample("laminate")
+        assert len(rec.asked) == 1 and rec.asked[0].startswith("Turn the sample 'laminate' over")
+        assert "back face meets the beam" in rec.asked[0]
+        assert gw.commands == ["< gonio_sim operator turn_sample >"]
+    finally:
+        gw.close()

@@ -336,4 +336,7 @@ def test_brtf_is_finite_non_negative_and_front_back_symmetric(name):
     f = s.brtf(x_in, x_out)
     assert f.shape == (300,) and np.all(np.isfinite(f)) and np.all(f >= 0)
     flip = np.array([1.0, 1.0, -1.0])
-    assert np.allclose(s.brtf(x_in * flip, x_out * flip), f, rtol=1e-12, atol=0)
+    mirrored = s.brtf(x_in * flip, x_out * flip)
+    assert np.all(np.isfinite(mirrored)) and np.all(mirrored >= 0)
+    if s.symmetric_faces:   # a two-faced sample's faces are checked in test_two_faced_samples.py
+        assert np.allclose(mirrored, f, rtol=1e-12, atol=0)

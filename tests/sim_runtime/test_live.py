@@ -117,6 +117,22 @@ def test_the_operator_command_empties_and_refills_the_served_holder(live_lambert
     assert reply.startswith("gonio_sim error unknown command")
 
 
+def test_the_operator_command_turns_the_served_sample_over(live_lambert):
+    server, log = live_lambert
+    rig = server.rig
+    front = rig.plant.optics
+    assert _ask(server.address, "< gonio_sim operator turn_sample >") == \
+        "gonio_sim ok turn_sample holder sample face back"
+    assert rig.operator.face == "back" and rig.plant.optics is not front and rig.plant.optics.geometry.turned_over
+    assert "turned over, back face to the lamp" in log[-1]
+    assert _ask(server.address, "< gonio_sim operator remove_sample >") == "gonio_sim ok remove_sample holder empty"
+    reply = _ask(server.address, "< gonio_sim operator turn_sample >")
+    assert reply.startswith("gonio_sim error") and "insert the sample before turning it over" in reply
+    assert _ask(server.address, "< gonio_sim operator insert_sample >") == "gonio_sim ok insert_sample holder sample"
+    assert rig.plant.optics is not front and rig.plant.face == "back", "the sample goes back in as it was"
+    assert [a for _, a in rig.operator.log] == ["turn_sample", "remove_sample", "insert_sample"]
+
+
 def test_the_operator_command_on_a_bus_connection_does_not_disturb_its_frames(live_lambert):
     server, _ = live_lambert
     bus = can.Bus(interface="socketcand", host=server.address[0], port=server.address[1], channel="can0")

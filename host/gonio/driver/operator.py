@@ -1,6 +1,7 @@
-"""The person at the rig, who empties the sample holder for the reference beam and puts
-the sample back: on a simulated rig the simulator's operator, reached through what the
-bus offers (the host never imports the simulator), else a person asked at the terminal."""
+"""The person at the rig, who empties the sample holder for the reference beam, puts
+the sample back and turns it over for its back face: on a simulated rig the
+simulator's operator, reached through what the bus offers (the host never imports the
+simulator), else a person asked at the terminal."""
 from __future__ import annotations
 
 import socket
@@ -83,3 +84,18 @@ class Operator:
                      f"sample '{name}' inserted")
         else:
             self.ask(f"Insert the sample '{name}' and press Enter ")
+
+    def turn_sample(self, name: str) -> None:
+        """The sample turned over in its holder, a half turn about its own vertical (y)
+        axis, so that its back face meets the beam: the back face's frame is then the
+        front frame turned 180 deg about y (gonio.brtf), and the same axis positions set
+        the same incidences on it."""
+        if self.hands is not None:
+            self.hands.turn_sample()
+            self.say(f"operator (simulated): sample '{name}' turned over, {self.hands.face} face to the lamp")
+        elif self._endpoint_hands("turn_sample"):
+            self.say(f"operator (simulated, at the live endpoint {self.endpoint[0]}:{self.endpoint[1]}): "
+                     f"sample '{name}' turned over")
+        else:
+            self.ask(f"Turn the sample '{name}' over -- a half turn about its vertical axis, so that its back "
+                     f"face meets the beam and its top stays on top -- and press Enter ")

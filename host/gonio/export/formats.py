@@ -3,7 +3,12 @@
     format         needs      writes
     radiance-cal   model      Radiance function file (.cal)               radiance_cal.py
     klems-xml      model      LBNL/WINDOW BSDF XML, Klems full basis      klems_xml.py
+    klems-data     run        the same, written from the measured data    gonio/bsdf/klems.py
+                              (no model; all four matrices the run gives)
     tensor-tree    model      Radiance TensorTree3 BSDF XML (bsdf2ttree)  tensor_tree.py
+    ttree-data     run        variable-resolution tensor tree (rank 3,    gonio/bsdf/tensor_tree.py
+                              or 4 where phi_in was measured at several
+                              values) from the measured data, no model
     pabopto        run        directory of pab-opto .dat files            pabopto.py
     csv            run        reduced points, one row each                csv_points.py
     directions     model      adaptive direction list (.txt)              direction_list.py
@@ -23,7 +28,7 @@ from ..models.adaptive import (TENSOR_TREE_MAX_DEPTH, achieved_error, adapt, err
 from ..models.directions import forward_direction
 from ..models.two_stage import TwoStageModel
 
-FORMATS = ("radiance-cal", "klems-xml", "tensor-tree", "pabopto", "csv", "directions")
+FORMATS = ("radiance-cal", "klems-xml", "klems-data", "tensor-tree", "ttree-data", "pabopto", "csv", "directions")
 NEEDS_MODEL = {"radiance-cal", "klems-xml", "tensor-tree", "directions"}
 CURVE_TOLERANCES = (0.1, 0.05, 0.02, 0.01)
 
@@ -57,6 +62,17 @@ def write_export(fmt: str, out, *, model=None, run=None, **options) -> dict:
     if fmt == "klems-xml":
         from .klems_xml import write_klems_xml
         res = write_klems_xml(two, out, source=source, **options)
+        return {"format": fmt, **res.to_dict()}
+    if fmt == "klems-data":
+        from ..bsdf.klems import write_klems_data_xml
+        res = write_klems_data_xml(run, out, assume_symmetric=bool(options.get("assume_symmetric", False)),
+                                   source=options.get("source", ""))
+        return {"format": fmt, **res.to_dict()}
+    if fmt == "ttree-data":
+        from ..bsdf.tensor_tree import DEFAULT_TOLERANCE, write_run_tensor_tree
+        res = write_run_tensor_tree(run, out, depth=options.get("depth"),
+                                    tolerance=float(options.get("tolerance", DEFAULT_TOLERANCE)),
+                                    source=options.get("source", ""))
         return {"format": fmt, **res.to_dict()}
     if fmt == "tensor-tree":
         from .tensor_tree import write_tensor_tree

@@ -92,3 +92,16 @@ def centre_vectors() -> np.ndarray:
     """(145, 3) basis vectors at WINDOW's nominal patch centres."""
     P = patches()
     return basis_vectors(P["theta_deg"], P["phi_deg"])
+
+
+def patch_index(basis_vectors) -> np.ndarray:
+    """Patch (N,) holding each basis vector (N, 3) of the hemisphere b_z >= 0 (a vector a
+    rounding error below the equator counts as on it)."""
+    b = np.atleast_2d(np.asarray(basis_vectors, dtype=float))
+    theta = np.degrees(np.arctan2(np.hypot(b[:, 0], b[:, 1]), np.abs(b[:, 2])))
+    ring = np.minimum(np.searchsorted(RING_UPPER_DEG, theta, side="right"), RING_NPHI.size - 1)
+    n = RING_NPHI[ring]
+    phi = np.degrees(np.arctan2(b[:, 1], b[:, 0])) % 360.0
+    k = np.floor(phi * n / 360.0 + 0.5).astype(int) % n
+    starts = np.concatenate([[0], np.cumsum(RING_NPHI)[:-1]])
+    return starts[ring] + k

@@ -32,7 +32,25 @@ import pathlib
 import gonio
 
 from ..models.calsyntax import CAL_HELPERS, cal_number
-from ..models.two_stage import X_SCALE_DEG, SideModel, TwoStageModel
+from ..models.two_stage import VARIABLES, SideModel, TwoStageModel
+
+
+def _cal_polynomial(coefficients, x: str) -> str:
+    horner = cal_number(coefficients[-1])
+    for c in coefficients[-2::-1]:
+        horner = f"{cal_number(c)} + {x}*({horner})"
+    return horner
+
+
+def _cal_curve(curve) -> str:
+    """A curve of x as a .cal expression: its polynomial, or its pieces chosen by nested if()."""
+    if not curve.piecewise:
+        return _cal_polynomial(curve.coefficients, "x")
+    b = curve.breaks
+    expr = _cal_polynomial(curve.coefficients[-1], f"(x-{cal_number(b[-2])})")
+    for i in range(len(b) - 3, -1, -1):
+        expr = f"if(x-{cal_number(b[i + 1])}, {expr}, {_cal_polynomial(curve.coefficients[i], f'(x-{cal_number(b[i])})')})"
+    return expr
 
 
 def _side_text(prefix: str, part: SideModel | None, theta_range) -> str:
@@ -40,13 +58,12 @@ def _side_text(prefix: str, part: SideModel | None, theta_range) -> str:
         return f"{prefix}(ix,iy,iz,ox,oy,oz) = 0;    {{ not modelled }}\n"
     m = part.model
     lo, hi = theta_range
-    lines = [f"{{ --- {part.side}: {m.spec}; parameters as polynomials in x = theta_in_deg / {X_SCALE_DEG:g}, "
+    _, meaning, cal_x = VARIABLES[part.variable]
+    lines = [f"{{ --- {part.side}: {m.spec}; parameters as polynomials in {meaning}, "
              f"theta_in held in [{lo:g}, {hi:g}] deg, each clipped to its bounds --- }}\n",
              m.cal_definitions(f"{prefix}_f")]
     for k, (curve, par) in enumerate(zip(part.curves, m.parameters)):
-        horner = cal_number(curve.coefficients[-1])
-        for c in curve.coefficients[-2::-1]:
-            horner = f"{cal_number(c)} + x*({horner})"
+        horner = _cal_curve(curve)
         lines.append(f"{prefix}_p{k + 1}(x) = gonio_bound({cal_number(par.lower)}, {horner}, {cal_number(par.upper)});"
                      f"    {{ {par.name} [{par.unit}] }}\n")
     args = ", ".join(f"{prefix}_p{k + 1}(x)" for k in range(m.n_params))
@@ -54,7 +71,7 @@ def _side_text(prefix: str, part: SideModel | None, theta_range) -> str:
     lines.append(
         f"{prefix}_s(th, o1, o2, oc, x) = if(oc, {prefix}_f(th, o1, o2, oc, {args}), 0);\n"
         f"{prefix}(ix,iy,iz,ox,oy,oz) = {prefix}_s(gonio_acos(iz), gonio_o1(ix,iy,ox,oy), gonio_o2(ix,iy,ox,oy), "
-        f"{oc}, gonio_bound({cal_number(lo)}, gonio_acos(iz)*180/PI, {cal_number(hi)})/{X_SCALE_DEG:g});\n")
+        f"{oc}, {cal_x.format(t=f'gonio_bound({cal_number(lo)}, gonio_acos(iz)*180/PI, {cal_number(hi)})')});\n")
     return "".join(lines)
 
 

@@ -142,12 +142,17 @@ def model_chi2(model: TwoStageModel, inc: IncidenceBRTF, sides) -> tuple[float, 
 
 def fit_run(run: ReducedRun, model: str = "cosgauss", *, reflection_model: str | None = None,
             degree="auto", loss: str = "soft_l1", f_scale: float = 3.0, outlier_threshold: float = 6.0,
-            run_checks: bool = True) -> RunFit:
-    """Fit every incidence of `run` with `model` on the transmission side (and
+            run_checks: bool = True, face: str = "front") -> RunFit:
+    """Fit every incidence of `run` on `face` with `model` on the transmission side (and
     `reflection_model` on the reflection side, if given), build the two-stage model and
-    check it (energy, Abbe, negativity)."""
+    check it (energy, Abbe, negativity).  A model describes one face: the other face's
+    incidences (another function of theta_in) are left out, and a warning says so."""
+    other_face = [inc for inc in run.incidences if inc.face != face]
+    if other_face:
+        run = dataclasses.replace(run, incidences=[inc for inc in run.incidences if inc.face == face])
     if not run.incidences:
-        raise ValueError(f"run {run.sample_name!r} has no incidences")
+        raise ValueError(f"run {run.sample_name!r} has no incidences" + (
+            f" on the {face} face (its {len(other_face)} are on the other)" if other_face else ""))
     specs = {"transmission": model}
     if reflection_model:
         specs["reflection"] = reflection_model
@@ -176,7 +181,7 @@ def fit_run(run: ReducedRun, model: str = "cosgauss", *, reflection_model: str |
     thetas = [f.theta_in_deg for f in fits if f.converged]
     two = TwoStageModel(theta_in_range_deg=(min(thetas), max(thetas)), transmission=parts.get("transmission"),
                         reflection=parts.get("reflection"), sample_name=run.sample_name,
-                        metadata={"fitted_incidences_deg": sorted(set(thetas))})
+                        metadata={"fitted_incidences_deg": sorted(set(thetas)), "face": face})
     summary = []
     for inc in run.incidences:
         row = {"theta_in_deg": float(inc.theta_in_deg), "phi_in_deg": float(inc.phi_in_deg)}
@@ -196,6 +201,10 @@ def fit_run(run: ReducedRun, model: str = "cosgauss", *, reflection_model: str |
         row["model_chi2_per_point"] = chi2 / n if n else None
         summary.append(row)
     warnings = stage2_warnings(summary)
+    if other_face:
+        warnings.append(f"{len(other_face)} incidences of the {other_face[0].face} face left out: the model "
+                        f"describes the {face} face (fit the other with face={other_face[0].face!r}, "
+                        f"`gonio fit --face {other_face[0].face}`)")
     for f in fits:
         if f.chi2_per_dof is not None and f.covariance_scale > 1.0:
             warnings.append(f"theta_in={f.theta_in_deg:g} deg, {f.side}: chi^2/dof = {f.chi2_per_dof:.3g}; "

@@ -51,3 +51,19 @@ def angles_deg_from_unit_vectors(vectors) -> tuple[np.ndarray, np.ndarray]:
     phi = np.degrees(np.arctan2(v[..., 1], v[..., 0])) % 360.0
     phi = np.where(phi >= 360.0, 0.0, phi)[()]  # -0.0 % 360 and round-off can give 360
     return theta, phi
+
+
+# The back face's frame is the front frame turned 180 deg about y (gonio.brtf):
+# (x, y, z)_back = (-x, y, -z)_front.  The map is its own inverse.
+OTHER_FACE = np.array([-1.0, 1.0, -1.0])
+
+
+def in_other_face_frame(vectors) -> np.ndarray:
+    """The same directions (..., 3) described in the other face's frame."""
+    return as_unit_vectors(vectors) * OTHER_FACE
+
+
+def other_face_angles_deg(theta_deg, phi_deg) -> tuple[np.ndarray, np.ndarray]:
+    """(theta, phi) in degrees of the same directions in the other face's frame:
+    (180 - theta, 180 - phi), phi in [0, 360)."""
+    return angles_deg_from_unit_vectors(in_other_face_frame(unit_vectors_from_angles_deg(theta_deg, phi_deg)))

@@ -12,7 +12,7 @@ normal at large theta_in), but with a1 > 0 so that it is physical everywhere.
 from __future__ import annotations
 
 from .registry import make_model
-from .two_stage import ParameterCurve, SideModel, TwoStageModel
+from .two_stage import LEGACY_VARIABLE, ParameterCurve, SideModel, TwoStageModel
 
 AEROGEL_1995 = {
     0.0: (-0.0281151, 0.21526, 0.688977, 0.0626942, 1.83586, 0.0120551),
@@ -25,13 +25,16 @@ AEROGEL_LIKE_COEFFICIENTS = {"a1": [0.01], "a2": [0.20, -0.12], "a3": [0.7, -0.4
 
 
 def two_stage_from(spec: str, coefficients: dict, side: str = "transmission",
-                   theta_in_range_deg=(0.0, 89.0), sample_name: str = "example") -> TwoStageModel:
-    """A one-sided TwoStageModel from {parameter: polynomial coefficients in theta_in/90}."""
+                   theta_in_range_deg=(0.0, 89.0), sample_name: str = "example",
+                   variable: str = LEGACY_VARIABLE) -> TwoStageModel:
+    """A one-sided TwoStageModel from {parameter: polynomial coefficients in theta_in/90}
+    (the examples were written in the dissertation's variable; variable="1-cos" for
+    coefficients in the fitted models' 1 - cos(theta_in))."""
     m = make_model(spec, side)
     missing = set(m.param_names) - set(coefficients)
     if missing:
         raise ValueError(f"coefficients missing for {sorted(missing)} of {spec}")
-    part = SideModel(m, [ParameterCurve(n, coefficients[n]) for n in m.param_names])
+    part = SideModel(m, [ParameterCurve(n, coefficients[n], variable=variable) for n in m.param_names])
     return TwoStageModel(theta_in_range_deg, sample_name=sample_name, **{side: part})
 
 

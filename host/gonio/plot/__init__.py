@@ -46,9 +46,12 @@ def save_measured(directory, run) -> list:
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
     for inc in run.incidences:
-        tag = f"theta{inc.theta_in_deg:05.1f}_phi{inc.phi_in_deg:05.1f}"
+        # a back-face incidence has its own files (the front's at the same angles are another)
+        face = "back_" if inc.face == "back" else ""
+        tag = f"{face}theta{inc.theta_in_deg:05.1f}_phi{inc.phi_in_deg:05.1f}"
         paths.append(save_mountain(directory / f"mountain_transmission_{tag}.png", inc=inc, side="transmission",
-                                   title=f"{run.sample_name}: theta_in {inc.theta_in_deg:g} deg"))
+                                   title=f"{run.sample_name}: {face.replace('_', ' face, ')}theta_in "
+                                         f"{inc.theta_in_deg:g} deg"))
         paths.append(save_in_plane(directory / f"inplane_{tag}.png", inc))
     return paths
 

@@ -27,6 +27,16 @@ class Electronics:
             raise ValueError(f"gain correction {c.tolist()}: expected 8 positive finite factors")
         return dataclasses.replace(self, gain_correction=c)
 
+    def with_lag_correction(self, correction_s) -> "Electronics":
+        """The time constants the run's switches measured: these plus correction_s (s) per
+        stage (gain.stage_lag_errors)."""
+        c = np.asarray(correction_s, float)
+        tau = self.time_constant_s + c
+        if c.shape != (8,) or not np.all(np.isfinite(tau)) or np.any(tau <= 0):
+            raise ValueError(f"time-constant correction {c.tolist()}: expected 8 finite values that keep every "
+                             f"time constant positive")
+        return dataclasses.replace(self, time_constant_s=tau)
+
     def amperes(self, counts, stage) -> np.ndarray:
         stage = np.asarray(stage, dtype=np.intp)
         gain = self.transimpedance_v_a * self.gain_correction

@@ -31,9 +31,14 @@ switch of the pair.  The steps of one pair are therefore fitted jointly,
 by weighted least squares with the prior as one more observation and outliers clipped,
 the spread beyond the sigmas inflating the result: switches on rising and on falling
 signals measure e and take it off, and where all rates have one sign the prior's
-r e stays in delta's sigma.  (Charging r e to each switch as independent noise makes
-every stage's sigma ~1.8 times its error against the simulator's true gains, and
-weights the switches by a noise they do not have.)  The
+r e stays in delta's sigma.  What the switches alone say of each pair's e (delta
+marginalised out, without the prior) also gives the stages' own time constants: the
+dtau_k of all stages jointly, each with its tolerance as prior once (stage_lag_errors),
+and the reduction compensates the lag with them (stage 7, 4 ms: a nominal value 4 % off
+left a 0.1-0.26 % step at the 6<->7 switches on the simulated aerogel's grazing flank,
+of one sign where the signal rose and of the other where it fell).  (Charging r e to
+each switch as independent noise makes every stage's sigma ~1.8 times its error against
+the simulator's true gains, and weights the switches by a noise they do not have.)  The
 log-ratios of all pairs are then solved for log(g_k / g_0) by weighted least squares
 over the graph of observed pairs, with their covariance: the stages are linked
 through a chain of the same pairs, so their errors are correlated.  A stage without
@@ -65,8 +70,12 @@ class GainCalibration:
     correction: np.ndarray       # (8,) true gain / nominal gain, relative to stage 0's ratio (stage 0: 1)
     sigma_rel: np.ndarray        # (8,) one-sigma relative uncertainty of the correction (0 for stage 0)
     calibrated: np.ndarray       # (8,) bool: linked to stage 0 by observed switches
-    pairs: dict                  # "a-b" -> {"log_ratio", "sigma", "switches", "used", "lag_error_s"}
+    pairs: dict                  # "a-b" -> {"log_ratio", "sigma", "switches", "used", "lag_error_s",
+    #                                          "lag_error_data_s", "lag_error_data_sigma_s"}
     cov_log: np.ndarray | None = None   # (8, 8) covariance of log(correction); None: diag(sigma_rel^2)
+    # (8,) true minus nominal time constant per stage (s), and its sigma (stage_lag_errors)
+    lag_correction_s: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(N_STAGES))
+    lag_sigma_s: np.ndarray | None = None
 
     @classmethod
     def nominal(cls) -> "GainCalibration":
@@ -86,7 +95,8 @@ class GainCalibration:
     def to_dict(self) -> dict:
         return {"correction": self.correction.tolist(), "sigma_rel": self.sigma_rel.tolist(),
                 "calibrated": self.calibrated.tolist(), "pairs": self.pairs,
-                "cov_log": self.covariance().tolist()}
+                "cov_log": self.covariance().tolist(), "lag_correction_s": np.asarray(self.lag_correction_s).tolist(),
+                "lag_sigma_s": None if self.lag_sigma_s is None else np.asarray(self.lag_sigma_s).tolist()}
 
 
 def _side(idx_usable, pos, stage, want, forward):
@@ -236,13 +246,13 @@ def _fit_log(u, y, hi, degree):
 
 
 def combine_pair(steps: np.ndarray, sigmas: np.ndarray, rates: np.ndarray,
-                 sigma_e: float) -> tuple[float, float, int, float]:
+                 sigma_e: float) -> tuple[float, float, int, float, tuple[float, float]]:
     """The log-ratio of one pair of stages from its switches' steps d_i (sigmas s_i, at
     signal rates r_i in 1/s): the weighted least-squares fit of d_i = delta + r_i e with
     the prior e ~ N(0, sigma_e^2) (e: the pair's lag error in s), outliers clipped at
     CLIP_SIGMA against a switch's own sigma or the robust spread of all of them, the
     sigma inflated by the scatter beyond the sigmas.  Returns (delta, sigma, switches
-    used, e)."""
+    used, e, (e from the switches alone, its sigma: inf where they do not observe it))."""
     d, s, r = (np.asarray(v, dtype=float) for v in (steps, sigmas, rates))
     use = np.ones(len(d), bool)
 
@@ -270,12 +280,24 @@ def combine_pair(steps: np.ndarray, sigmas: np.ndarray, rates: np.ndarray,
     delta, e, cov = fit(use)
     n = int(use.sum())
     sig = float(np.sqrt(max(cov[0, 0], 0.0)))
+    chi2 = 1.0
     if n > 1:
         # n observations and the prior, two parameters: n - 1 degrees of freedom
         res = (d[use] - delta - r[use] * e) / s[use]
         chi2 = (float(res @ res) + (e / sigma_e) ** 2 if sigma_e > 0 else float(res @ res)) / (n - 1)
         sig *= np.sqrt(max(chi2, 1.0))
-    return delta, sig, n, e
+    # what the switches alone say of e, delta marginalised out and without the prior: the
+    # stages' time constants are solved from all pairs jointly, each stage with its own
+    # prior once (stage_lag_errors), not once per pair it belongs to
+    w = 1.0 / s[use] ** 2
+    a00, a01, a11 = w.sum(), (w * r[use]).sum(), (w * r[use] ** 2).sum()
+    info = a11 - a01 * a01 / a00
+    if info > 1e-12 * a11 and info > 0:
+        e_data = float(((w * r[use] * d[use]).sum() - a01 * (w * d[use]).sum() / a00) / info)
+        e_data_sigma = float(np.sqrt(max(chi2, 1.0) / info))
+    else:                         # every switch at one rate: e is not observed
+        e_data, e_data_sigma = 0.0, float("inf")
+    return delta, sig, n, e, (e_data, e_data_sigma)
 
 
 def calibrate_gains(samples, tau_s) -> GainCalibration:
@@ -286,13 +308,15 @@ def calibrate_gains(samples, tau_s) -> GainCalibration:
     by_pair: dict[tuple[int, int], list] = {}
     for a, b, d, s, r in steps:
         by_pair.setdefault((a, b), []).append((d, s, r))
-    pairs, rows = {}, []
+    pairs, rows, lag_rows = {}, [], []
     for (a, b), v in sorted(by_pair.items()):
         vals, sig, rates = (np.array([p[k] for p in v]) for k in range(3))
         sigma_e = TAU_REL_SIGMA * float(np.hypot(tau_s[a], tau_s[b]))
-        mean, s, n, e = combine_pair(vals, sig, rates, sigma_e)
-        pairs[f"{a}-{b}"] = {"log_ratio": mean, "sigma": s, "switches": len(v), "used": n, "lag_error_s": e}
+        mean, s, n, e, (e_data, e_data_sigma) = combine_pair(vals, sig, rates, sigma_e)
+        pairs[f"{a}-{b}"] = {"log_ratio": mean, "sigma": s, "switches": len(v), "used": n, "lag_error_s": e,
+                             "lag_error_data_s": e_data, "lag_error_data_sigma_s": e_data_sigma}
         rows.append((a, b, mean, s))
+        lag_rows.append((a, b, e_data, e_data_sigma))
     # connected to stage 0
     linked = {0}
     grew = True
@@ -329,4 +353,28 @@ def calibrate_gains(samples, tau_s) -> GainCalibration:
         cov_full[k, :] = cov_full[:, k] = 0.0
         cov_full[k, k] = UNCALIBRATED_REL_SIGMA ** 2
     sig = np.sqrt(np.clip(np.diag(cov_full), 0.0, None))
-    return GainCalibration(np.exp(x), sig, calibrated, pairs, cov_full)
+    lag, lag_sigma = stage_lag_errors(lag_rows, tau_s)
+    return GainCalibration(np.exp(x), sig, calibrated, pairs, cov_full, lag, lag_sigma)
+
+
+def stage_lag_errors(lag_rows, tau_s) -> tuple[np.ndarray, np.ndarray]:
+    """Each stage's time constant less its nominal value (s), and its sigma, from the
+    pairs' lag errors e_ab = dtau_a - dtau_b as their switches alone measured them
+    (lag_rows: (a, b, e, sigma of e)), each stage's dtau ~ N(0, (TAU_REL_SIGMA tau_k)^2)
+    a priori: the joint Gaussian estimate.  A stage no switch observes keeps 0 and its
+    prior's sigma.  (The sign: a stage slower than its nominal time constant is
+    compensated too little, so it reads low on a rising signal, and the pair's step
+    d = delta + r (dtau_lo - dtau_hi).)"""
+    tau_s = np.asarray(tau_s, dtype=float)
+    prior = TAU_REL_SIGMA * tau_s
+    normal = np.diag(1.0 / prior ** 2)
+    rhs = np.zeros(N_STAGES)
+    for a, b, e, sigma in lag_rows:
+        if not np.isfinite(sigma) or sigma <= 0:
+            continue
+        row = np.zeros(N_STAGES)
+        row[a], row[b] = 1.0, -1.0
+        normal += np.outer(row, row) / sigma ** 2
+        rhs += row * e / sigma ** 2
+    cov = np.linalg.inv(normal)
+    return cov @ rhs, np.sqrt(np.clip(np.diag(cov), 0.0, None))

@@ -10,7 +10,9 @@ import numpy as np
 from .. import sphere
 from ..brtf import IncidenceBRTF, ReducedRun
 from ..geometry import DetectorOffsets, angles_deg_from_unit_vectors, exit_direction
-from ..scan.peak_block import PeakBox
+from ..geometry.frames import incidence_direction
+from ..scan.peak_block import RECORD_ATTRS, PeakBox
+from ..scan.retro_shadow import RETRO_EXCLUSION_DEG, hole_radius_deg, specular_clear, within_deg
 from ..scan.strategy import Look
 from ..storage.raw import RawRun
 from ..storage.reduced import write_reduced
@@ -23,8 +25,11 @@ from .lamp_stability import LampStability, rasters_agree
 from .line_halves import line_halves
 from .noise import proportional_noise
 from .pointing import with_pointing_terms
+from .reciprocity import check_reciprocity
 from .reference import ReferenceBeam, raster_integral, reference_from_raster
 from .samples import SweepSamples, sweep_samples
+from .gain_share import flux_shares, point_stages
+from .shadowed_specular import SpecularSeen, with_shadowed_specular
 
 # Exit directions closer than 1 deg to the sample plane are left to the missing-band
 # estimate: there the detector's acceptance (the 0.26-deg aperture half-angle plus the
@@ -117,7 +122,9 @@ def calibrate(run: RawRun, lamp_stability: LampStability | None = None) -> Calib
     lit = [g for g in ["reference", "calibration"] + run.incidences()]
     nominal = [s for g in lit for s in _samples(run, g, electronics, dark, scales, r0)]
     gains = calibrate_gains(nominal, electronics.time_constant_s)
-    electronics = electronics.with_gain_correction(gains.correction)
+    # the stages' time constants too: a nominal one 5 % off shifts a slope's samples by
+    # 0.2 ms at stage 7, 0.15 % of the signal on a grazing flank at 20 deg/s (gain.py)
+    electronics = electronics.with_gain_correction(gains.correction).with_lag_correction(gains.lag_correction_s)
     ref_samples = _samples(run, "reference", electronics, dark, scales, r0)
     groups = run.sweeps("reference")
     # an attempt whose flank-line check saw the beam move is superseded by the next (measure.py)
@@ -256,14 +263,32 @@ def block_raster(samples: list[SweepSamples], groups, record: dict | None, cal: 
     return box, set(record["accepted"]), spacing / cal.reference.sigma_a_sr
 
 
-def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) -> IncidenceBRTF:
+def retro_exclusion_deg(run: RawRun) -> float:
+    """The shadow radius about the lamp the run planned around (its raw file says; files
+    from before it was recorded: the default, scan/retro_shadow.py)."""
+    return float(run.attr("retro_exclusion_deg", RETRO_EXCLUSION_DEG))
+
+
+def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float,
+                     specular: dict | None = None) -> IncidenceBRTF:
+    """One incidence group reduced and integrated.  specular: a dict that receives
+    "flux", the specular peak's share of rho_dh (its block's, 0 without one), or None
+    where the peak reached into the shadow (reduce/shadowed_specular.py)."""
     g0 = run.f[group]
     samples = _samples(run, group, cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)
     groups = run.sweeps(group)
-    block = g0.attrs.get("peak_block")
-    record = json.loads(block) if block else None
-    keep_peak_block(samples, groups, record)
+    # each side's re-measured peak (scan/peak_block.py): transmission's, reflection's specular
+    records = {side: json.loads(g0.attrs[attr]) for side, attr in RECORD_ATTRS.items() if g0.attrs.get(attr)}
+    for record in records.values():
+        keep_peak_block(samples, groups, record)
     x, b, s, k, az, el = brtf_points(samples, cal, c_rel)
+    # the detector's shadow about the lamp (and a specular peak reaching into it) is a hole,
+    # never data: its samples saw part of the beam (scan/retro_shadow.py)
+    x_in = incidence_direction(float(g0.attrs["rotation_deg"]), float(g0.attrs["swivel_deg"]))
+    hole_deg = hole_radius_deg(float(g0.attrs["theta_in_deg"]), retro_exclusion_deg(run))
+    lit = ~within_deg(x, x_in, hole_deg)
+    x, b, s, k, az, el = x[lit], b[lit], s[lit], k[lit], az[lit], el[lit]
+    stage = point_stages(samples, cal, GRAZING_COS)[lit]
     if len(b) == 0:
         raise ValueError(f"{run.path}:{group} has no usable samples")
     times = [json.loads(g.attrs["rig_time_s"]) for g in groups]
@@ -271,21 +296,25 @@ def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) ->
     b, s = b / scale, s / scale
     merged = sphere.merge_directions(x, b, s)
     theta, phi = angles_deg_from_unit_vectors(merged.vectors)
+    # directions are in the frame of the face toward the lamp (the frame turns with the sample)
     inc = IncidenceBRTF(float(g0.attrs["theta_in_deg"]), float(g0.attrs["phi_in_deg"]), theta, phi,
-                        merged.values, merged.sigmas)
-    # the block's even raster has its own discretisation estimate (its halves), the rest
+                        merged.values, merged.sigmas, face=run.face(group))
+    # each block's even raster has its own discretisation estimate (its halves), the rest
     # of the hemisphere the quadratic rule's (sphere/integrate.py)
-    region, sigma_region = None, 0.0
-    raster = block_raster(samples, groups, record, cal)
-    if raster is not None:
-        box, names, sigma_region = raster
+    region, sigma_region, point_region, block_lines = None, {}, None, set()
+    for side, record in records.items():
+        raster = block_raster(samples, groups, record, cal)
+        if raster is None:
+            continue
+        box, names, sigma_side = raster
         from_block = np.isin(k, [i for i, g in enumerate(groups) if g.name in names])
-        region = np.zeros(len(merged.values), dtype=bool)
-        np.logical_or.at(region, merged.inverse, from_block & box.contains(az, el))
-        sigma_region /= scale
-    # the P2 value's own discretisation error: the same rule on every other line (line_halves.py)
-    block_lines = {i for i, g in enumerate(groups) if raster is not None and g.name in raster[1]}
-    point_region = from_block & box.contains(az, el) if raster is not None else None
+        in_box = from_block & box.contains(az, el)
+        point_region = in_box if point_region is None else point_region | in_box
+        region = np.zeros(len(merged.values), dtype=bool) if region is None else region
+        np.logical_or.at(region, merged.inverse, in_box)
+        sigma_region[side] = sigma_side / scale
+        # the P2 value's own discretisation error: the same rule on every other line (line_halves.py)
+        block_lines |= {i for i, g in enumerate(groups) if g.name in names}
     halves = line_halves([json.loads(g.attrs["sweep"]) for g in groups], block_lines)
     by_half = None if halves is None else [_half_values(x, b, s, k, h, point_region) for h in halves]
     halved = None if by_half is None else {
@@ -297,8 +326,45 @@ def reduce_incidence(run: RawRun, group: str, cal: Calibration, c_rel: float) ->
     # cancels in eq. 3.3; what does not cancel, the lamp's change between the raster and
     # the incidence, is the lamp term (lamp_interpolation)
     rel_scale = float(np.hypot(cal.reference.sigma_rel_uncertainty, cal.gain_rel_uncertainty(samples)))
-    return sphere.integrate_incidence(inc, rel_sigma_reference_beam=rel_scale, rel_sigma_lamp_reference=rel_lamp,
-                                      raster_region=region, sigma_raster_region=sigma_region, halves=halved)
+    out = sphere.integrate_incidence(inc, rel_sigma_reference_beam=rel_scale, rel_sigma_lamp_reference=rel_lamp,
+                                     raster_region=region, sigma_raster_region=sigma_region, halves=halved,
+                                     holes={sphere.REFLECTION: (x_in, hole_deg)})
+    out = _gain_by_flux(out, merged, x, b, stage, cal, rel_lamp)
+    if specular is not None:
+        clear = specular_clear(float(g0.attrs["theta_in_deg"]), retro_exclusion_deg(run))
+        refl = records.get(sphere.REFLECTION)
+        specular["flux"] = (None if not clear else 0.0 if refl is None or out.rho is None else
+                            _specular_flux(x, b, s, az, el, PeakBox.from_dict(refl["box"]), out))
+    return out
+
+
+def _gain_by_flux(inc: IncidenceBRTF, merged, x, b, stage, cal: Calibration, rel_lamp: float) -> IncidenceBRTF:
+    """Each side's reference term with the gain ratios' uncertainty of its own mix of
+    stages, each point weighted by its share of the integral (gain_share.py)."""
+    if inc.solid_angle_sr is None:
+        return inc
+    cell = inc.solid_angle_sr[merged.inverse] / merged.counts[merged.inverse]
+    flux = b * np.abs(x[:, 2]) * cell
+    out = {}
+    for name, m in (("tau", x[:, 2] < 0), ("rho", x[:, 2] >= 0)):
+        budget = getattr(inc, name)
+        if budget is None:
+            continue
+        gain = cal.gains.rel_uncertainty_of_mix(flux_shares(stage[m], flux[m]))
+        rel = float(np.hypot(np.hypot(cal.reference.sigma_rel_uncertainty, gain), rel_lamp))
+        out[name] = dataclasses.replace(budget, sigma_reference=abs(budget.value) * rel)
+    return dataclasses.replace(inc, **out)
+
+
+def _specular_flux(x, b, s, az, el, box: PeakBox, inc: IncidenceBRTF) -> float:
+    """The specular peak's share of rho_dh: rho_dh less the same rule over the points
+    outside the peak's box (its triangles then carry the diffuse light across the box)."""
+    rest = ~box.contains(az, el)
+    merged = sphere.merge_directions(x[rest], b[rest], s[rest])
+    theta, phi = angles_deg_from_unit_vectors(merged.vectors)
+    without = sphere.incidence_values(IncidenceBRTF(0.0, 0.0, theta, phi, merged.values, merged.sigmas),
+                                      sides=(sphere.REFLECTION,))[sphere.REFLECTION]
+    return float(inc.rho.value - (without[0] if without is not None else 0.0))
 
 
 def _half_values(x, b, s, sweep_index, half, point_region) -> dict:
@@ -344,23 +410,39 @@ def reduce_run(path, lamp_stability: LampStability | None = None) -> tuple[Reduc
         for group in run.incidences():
             measured += _samples(run, group, cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)
         cal.proportional_noise, _ = proportional_noise(measured)
-        incidences = [reduce_incidence(run, g, cal, cal.proportional_noise) for g in run.incidences()]
+        specular = [{} for _ in run.incidences()]
+        incidences = [reduce_incidence(run, g, cal, cal.proportional_noise, sp)
+                      for g, sp in zip(run.incidences(), specular)]
+        if sphere.REFLECTION in run.attr("sides", [sphere.TRANSMISSION]):
+            # a specular peak in the detector's shadow: estimated from the run, and said so
+            # (before the pointing term, whose slope in theta_in it is part of)
+            seen = [SpecularSeen(i.theta_in_deg, i.phi_in_deg, i.face, sp["flux"])
+                    for i, sp in zip(incidences, specular)]
+            holes = [hole_radius_deg(i.theta_in_deg, retro_exclusion_deg(run)) for i in incidences]
+            incidences, notes = with_shadowed_specular(incidences, seen, holes)
+            cal.warnings.extend(notes)
         incidences = with_pointing_terms(incidences, cal.lamp_stability.pointing_rms_deg)
         meta = {k: run.attr(k) for k in ("sample_name", "operator_notes", "rig", "strategy", "eds_sha256")}
         meta["raw_file"] = str(path)
-        return ReducedRun(str(run.attr("sample_name", "")), incidences, meta), cal
+        reduced = ReducedRun(str(run.attr("sample_name", "")), incidences, meta)
+        # Sigma scales every incidence alike and cancels between the two of a pair
+        check = check_reciprocity(reduced, rel_sigma_common=cal.reference.sigma_rel_uncertainty)
+        meta["reciprocity"] = check.to_dict() | {"warnings": check.warnings(reduced)}
+        return reduced, cal
 
 
 def reduction_warnings(reduced: ReducedRun, cal: Calibration) -> list[str]:
     """What a reduction warns about: the calibration's warnings, and the incidences whose
     sigma leaves out the lamp-pointing term for want of a neighbouring incidence."""
-    warnings = list(cal.warnings)
-    lonely = [inc.theta_in_deg for inc in reduced.incidences if inc.tau is not None and inc.tau.sigma_pointing is None]
+    warnings = list(cal.warnings) + list(reduced.metadata.get("reciprocity", {}).get("warnings", []))
+    two_faced = any(inc.face != "front" for inc in reduced.incidences)
+    lonely = [f"{inc.face} {inc.theta_in_deg:g}" if two_faced else f"{inc.theta_in_deg:g}"
+              for inc in reduced.incidences if inc.tau is not None and inc.tau.sigma_pointing is None]
     if lonely and cal.lamp_stability.pointing_rms_deg > 0:
         # the pointing term is the slope of tau_dh in theta_in times the beam's wander: without
         # a neighbouring incidence the slope is unknown, and sigma leaves the term out
-        warnings.append(f"theta_in {', '.join(f'{t:g}' for t in lonely)} deg: no neighbouring incidence (same "
-                        f"phi_in), so sigma has no lamp-pointing term (|d tau_dh / d theta_in| x "
+        warnings.append(f"theta_in {', '.join(lonely)} deg: no neighbouring incidence (same "
+                        f"{'face and ' if two_faced else ''}phi_in), so sigma has no lamp-pointing term (|d tau_dh / d theta_in| x "
                         f"{cal.lamp_stability.pointing_rms_deg:.4f} deg rms); where tau_dh changes fast with "
                         f"theta_in (delta-like, banded samples: honeycomb 0.0084 per deg at the normal) measure "
                         f"a neighbouring incidence too")

@@ -54,8 +54,9 @@ def slope_per_deg(incidences: list[IncidenceBRTF], k: int, side: str) -> float |
             return True
         return abs((other.phi_in_deg - me.phi_in_deg + 180.0) % 360.0 - 180.0) < SAME_PHI_DEG
 
+    # a neighbour lies on the same face: the other face is another transmittance function
     others = [o for j, o in enumerate(incidences) if j != k and value(o) is not None and same_plane(o)
-              and abs(o.theta_in_deg - me.theta_in_deg) > NORMAL_DEG]
+              and o.face == me.face and abs(o.theta_in_deg - me.theta_in_deg) > NORMAL_DEG]
     below = [o for o in others if o.theta_in_deg < me.theta_in_deg]
     above = [o for o in others if o.theta_in_deg > me.theta_in_deg]
     slopes = []

@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .detector_space import reach_elevation_deg
+from .detector_space import Frame, elevation_stretches_deg, reach_elevation_deg, travel_middle_deg
 from .plan import Plan, Sweep
-from .strategy import Incidence, Look, Strategy, transmission_azimuths_deg
+from .retro_shadow import RETRO_EXCLUSION_DEG, check_radius_deg
+from .strategy import Incidence, Look, Strategy, hemisphere_u_deg, sides_name, sides_of
 
 NOISE_FLOOR_SIGMAS = 5.0
 
@@ -64,7 +65,8 @@ class Adaptive1995(Strategy):
 
     def __init__(self, prescan_spacing_deg: float = 5.0, threshold: float = 0.05, criterion: str = "fraction",
                  strips: int = 4, depth: int = 2, prescan_velocity_deg_s: float = 30.0,
-                 fine_velocity_deg_s: float = 10.0, rate_hz: int = 2000, spacing_deg: float | None = None):
+                 fine_velocity_deg_s: float = 10.0, rate_hz: int = 2000, spacing_deg: float | None = None,
+                 sides="transmission", retro_exclusion_deg: float = RETRO_EXCLUSION_DEG):
         if criterion not in ("fraction", "derivative"):
             raise ValueError(f"criterion {criterion!r}: expected 'fraction' or 'derivative'")
         if not 0 < threshold < 1:
@@ -73,21 +75,36 @@ class Adaptive1995(Strategy):
         self.threshold, self.criterion = threshold, criterion
         self.strips, self.depth = strips, depth
         self.v_pre, self.v_fine, self.rate_hz = prescan_velocity_deg_s, fine_velocity_deg_s, rate_hz
+        self.sides, self.retro_exclusion_deg = sides_of(sides), check_radius_deg(retro_exclusion_deg)
 
     def _fixed(self, inc: Incidence, az: float):
         return ((1, inc.rotation_deg), (2, inc.swivel_deg), (3, float(az)))
 
     def parameters(self) -> dict:
         return {"prescan_spacing_deg": self.spacing, "threshold": self.threshold, "criterion": self.criterion,
-                "strips": self.strips, "depth": self.depth, "rate_hz": self.rate_hz}
+                "strips": self.strips, "depth": self.depth, "rate_hz": self.rate_hz,
+                "sides": sides_name(self.sides), "retro_exclusion_deg": self.retro_exclusion_deg}
+
+    def _strip(self, inc: Incidence, az: float, e0: float, e1: float, v: float, tag: str, down: bool) -> list[Sweep]:
+        """The elevation strip at az from e0 to e1 (e0 < e1) as sweeps outside the shadow
+        about the lamp (one, or two where the shadow cuts it), downward if `down`."""
+        parts = elevation_stretches_deg(az, e0, e1, self.retro_exclusion_deg)
+        tags = [tag] if len(parts) == 1 else [f"{tag}.{j}" for j in range(len(parts))]
+        sweeps = [Sweep(4, a, b, v, self.rate_hz, "measure", self._fixed(inc, az), incidence=inc.index, tag=t)
+                  for (a, b), t in zip(parts, tags)]
+        return [Sweep(4, s.end_deg, s.start_deg, v, self.rate_hz, "measure", s.fixed_deg, incidence=inc.index,
+                      tag=s.tag) for s in sweeps[::-1]] if down else sweeps
 
     def plans(self, inc: Incidence):
-        azimuths = transmission_azimuths_deg(inc.swivel_deg, self.spacing)
+        # each line at the axis azimuth that reaches it (of two near the seam, the one
+        # nearest the middle of the travel)
+        azimuths = np.array([min(alts, key=lambda a: abs(a - travel_middle_deg()))
+                             for side in self.sides for u in hemisphere_u_deg(self.spacing)
+                             if (alts := Frame(inc, side).azimuths_of_u(float(u)))])
         hi = reach_elevation_deg(max(self.v_pre, self.v_fine))
         lo = -hi
-        pre = [Sweep(4, *((lo, hi) if k % 2 == 0 else (hi, lo)), self.v_pre, self.rate_hz, "measure",
-                     self._fixed(inc, az), incidence=inc.index, tag=f"prescan:{k}")
-               for k, az in enumerate(azimuths)]
+        pre = [s for k, az in enumerate(azimuths)
+               for s in self._strip(inc, float(az), lo, hi, self.v_pre, f"prescan:{k}", k % 2 == 1)]
         look: Look = yield Plan(pre, [(inc.theta_in_deg, inc.phi_in_deg)], self.name, self.parameters())
         # the trigger is a fraction of the pre-scan's cos-weighted signal (what integrates to tau)
         weight = np.abs(look.x_out[:, 2]) * look.brtf
@@ -137,9 +154,8 @@ class Adaptive1995(Strategy):
                     e0, e1 = max(e0, lo), min(e1, hi)
                     if e1 - e0 < 0.05:
                         continue
-                    start, end = (e0, e1) if (k + r) % 2 == 0 else (e1, e0)  # serpentine
-                    sweeps.append(Sweep(4, start, end, self.v_fine, self.rate_hz, "measure", self._fixed(inc, az),
-                                        incidence=inc.index, tag=f"fine{level}:{k}"))
+                    sweeps += self._strip(inc, az, e0, e1, self.v_fine, f"fine{level}:{k}",
+                                          (k + r) % 2 == 1)   # serpentine
             if not sweeps:
                 return
             look = yield Plan(sweeps, [(inc.theta_in_deg, inc.phi_in_deg)], self.name, self.parameters())

@@ -23,6 +23,14 @@ belongs to one beam, and tau_dh, a ratio of two complete integrals of one beam e
 
 Broad features (an aerogel's or a polymer's lobe, a honeycomb's ring at oblique
 incidence) are left alone: a 0.02-deg shift is nothing against their degrees of width.
+
+Each hemisphere has its block: the straight-through peak in transmission, the specular
+peak of a pane in reflection (its Frame's side; record_attr names the raw-file
+attribute).  A specular peak usually sits on diffuse reflection (an aerogel's or a
+polymer's surface scatters ~0.1 of the beam over the hemisphere, ~1e-4 of the peak's
+density per sr), which at LIT_FRACTION alone would join the peak into one wide feature
+and leave it without a block: there a sample is lit only where it also stands
+background_factor times above the side's median density.
 """
 from __future__ import annotations
 
@@ -31,6 +39,7 @@ import math
 
 import numpy as np
 
+from ..geometry.directions import REFLECTION, TRANSMISSION
 from .detector_space import Frame, Line, line_sweeps, sweep_velocity_deg_s
 from .line_errors import MeasuredLine, measured_lines
 from .plan import Plan
@@ -60,6 +69,24 @@ ALONG_DEG = 0.0025           # samples along the block's lines: dense, so that t
                            # decades in a degree for a delta) leave no holes in the check line
 
 
+# a reflection sample is lit only this many times above the side's median density: the
+# peak's kernel falls from ~1e4 times a diffuse background to it within ~0.9 deg, so at
+# 30 times the lit samples reach ~0.75 deg from the centre, and the box's margin beyond
+REFLECTION_BACKGROUND_FACTOR = 30.0
+RECORD_ATTRS = {TRANSMISSION: "peak_block", REFLECTION: "peak_block_reflection"}
+
+
+def record_attr(side: str) -> str:
+    """The incidence group's attribute that holds the side's accepted block."""
+    return RECORD_ATTRS[side]
+
+
+def background_factor(side: str) -> float | None:
+    """How far above the side's median density a sample must be to be lit (None: no such
+    floor; the transmission peaks have no diffuse floor that near them)."""
+    return REFLECTION_BACKGROUND_FACTOR if side == REFLECTION else None
+
+
 @dataclasses.dataclass(frozen=True)
 class PeakBox:
     """A box in detector coordinates: u = azimuth - a0 (wrapped), e = elevation."""
@@ -87,16 +114,22 @@ def _density(look: Look) -> np.ndarray:
     return look.brtf * np.abs(look.x_out[:, 2]) * np.cos(np.radians(look.elevation_deg))
 
 
-def find_peak_box(look: Look, frame: Frame) -> PeakBox | None:
+def find_peak_box(look: Look, frame: Frame, background_factor: float | None = None) -> PeakBox | None:
     """The box around the brightest feature if it is delta-like (lit over at most
-    MAX_PEAK_DEG in u and in e), else None."""
+    MAX_PEAK_DEG in u and in e), else None.  background_factor: a sample is lit only if
+    also this many times above the median density (a peak on a diffuse floor)."""
     if len(look.brtf) == 0:
         return None
     d = _density(look)
     top = float(np.max(d))
     if not top > 0:
         return None
-    lit = np.flatnonzero(d >= LIT_FRACTION * top)
+    level = LIT_FRACTION * top
+    if background_factor is not None:
+        level = max(level, background_factor * float(np.median(d)))
+    lit = np.flatnonzero(d >= level)
+    if len(lit) == 0:   # a flat floor: its median times the factor is above its maximum, no peak
+        return None
     u = frame.u_of_azimuth(look.azimuth_deg[lit])
     e = look.elevation_deg[lit]
     # the lit samples connected to the brightest one: flood fill on a grid of CONNECT_DEG
@@ -184,7 +217,8 @@ def _flank_u(look: Look, frame: Frame, found, box: PeakBox) -> float:
 
 
 def block_plan(look: Look, inc: Incidence, box: PeakBox, attempt: int = 1,
-               start_deg: tuple[float, float] = (180.0, 0.0), max_rate_hz: int = 2000) -> Plan | None:
+               start_deg: tuple[float, float] = (180.0, 0.0), max_rate_hz: int = 2000,
+               frame: Frame | None = None) -> Plan | None:
     """The box measured again in one go, as a raster of evenly spaced elevation lines
     (grid_lines), the steepest flank line first and, as the check, last; the rest
     routed between them.  None when the strategy's data show no lines across the box
@@ -194,8 +228,9 @@ def block_plan(look: Look, inc: Incidence, box: PeakBox, attempt: int = 1,
     smooth peak as it is on the reference raster's (the rule's h^2 terms cancel over a
     peak that vanishes at both ends), while the strategy's own lines, refined where they
     were, are not: re-measuring those left tau_dh of clear glass -2.4e-4 off with a 5-mm
-    beam and an empty holder -2.0e-4 off with the 10-mm beam, on an ideal rig."""
-    frame = Frame(inc)
+    beam and an empty holder -2.0e-4 off with the 10-mm beam, on an ideal rig.
+    frame: the side's detector coordinates (default transmission's)."""
+    frame = frame or Frame(inc)
     found = [(ln, iv) for ln in measured_lines(look, frame) if (iv := _in_box(ln, box)) is not None]
     us = grid_lines(box)
     if len(found) < 2 or len(us) > MAX_LINES:

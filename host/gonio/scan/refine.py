@@ -1,12 +1,14 @@
 """The project's strategy, "refine": spend rig time where the error of tau_dh and of the
 interpolated BRTF is largest, until the estimated error is below a stated target.
 
-1. Pre-scan: elevation sweeps over the transmission hemisphere every
-   `prescan_spacing_deg` of azimuth, anchored on the straight-through direction -x_in
-   (the one place where the physics puts a delta or a forward lobe for any sample), and
-   one azimuth sweep along the plane of incidence (elevation 0, where the forward and
-   redirected light of most samples lies), which crosses any feature that runs along the
-   elevation lines there.  Serpentine, one crossing of the azimuth seam.
+1. Pre-scan: elevation sweeps over each hemisphere scanned (`sides`: transmission by
+   default, reflection or both) every `prescan_spacing_deg` of azimuth, anchored on the
+   side's delta direction -- straight through, -x_in, in transmission, the specular
+   direction in reflection (the places where the physics puts a delta or a lobe for any
+   sample) -- and one azimuth sweep along the plane of incidence (elevation 0, where the
+   forward and redirected light of most samples lies), which crosses any feature that
+   runs along the elevation lines there.  Serpentine, one crossing of the azimuth seam.
+   No line enters the detector's shadow about the lamp (detector_space.line_sweeps).
 2. Error model (line_errors.py): the data are lines; between two neighbouring lines of a
    family the reduction interpolates across, and the second differences of three
    neighbouring profiles estimate, cell by cell (a gap times a 2-degree window along the
@@ -24,19 +26,23 @@ interpolated BRTF is largest, until the estimated error is below a stated target
    delta-like peak is dense in both directions.  Every pass is one plan, routed
    (route.py) to keep the moves between sweeps short.
 
+Each side is refined on its own samples, in its own detector coordinates, until its
+own targets are met; a pass holds the new lines of every side not yet done.
 Everything comes from the Look and the incidence: the same data give the same plans.
-The estimates of every pass are kept in `history` (per incidence, in order).
+The estimates of every pass are kept in `history` (per incidence, in order; each names
+its side).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .detector_space import (EDGE_MARGIN_DEG, SWEEP_VELOCITY_MAX_DEG_S, Frame, Line, line_sweeps,
-                             reach_elevation_deg, sweep_velocity_deg_s)
+                             reach_elevation_deg, sweep_velocity_deg_s, travel_middle_deg)
+from .retro_shadow import RETRO_EXCLUSION_DEG, check_radius_deg
 from .line_errors import WINDOW_DEG, Cells, MeasuredLine, all_cells, combine
 from .plan import Plan
 from .route import end_position_deg, order_sweeps
-from .strategy import Incidence, Look, Strategy
+from .strategy import Incidence, Look, Strategy, side_look, sides_name, sides_of
 
 START_POSITION_DEG = (180.0, 0.0)   # the lag calibration leaves the detector on the beam
 BRIDGE = 1.0                        # join stretches of one gap up to this many gap widths apart
@@ -51,7 +57,8 @@ class Refine(Strategy):
     def __init__(self, prescan_spacing_deg: float = 15.0, target: float = 3e-3, target_brtf: float = 0.05,
                  min_spacing_deg: float = 0.05, max_passes: int = 30, velocity_deg_s: float = 30.0,
                  rate_hz: int = 500, plane_line: bool = True,
-                 max_sweeps_per_pass: int = 400, spacing_deg: float | None = None):
+                 max_sweeps_per_pass: int = 400, spacing_deg: float | None = None, sides="transmission",
+                 retro_exclusion_deg: float = RETRO_EXCLUSION_DEG):
         if spacing_deg is not None:
             prescan_spacing_deg = spacing_deg
         if not 1.0 <= prescan_spacing_deg <= 45.0:
@@ -64,17 +71,19 @@ class Refine(Strategy):
         self.min_spacing, self.max_passes = float(min_spacing_deg), int(max_passes)
         self.velocity, self.rate_hz, self.plane_line = float(velocity_deg_s), int(rate_hz), bool(plane_line)
         self.max_sweeps = int(max_sweeps_per_pass)
+        self.sides, self.retro_exclusion_deg = sides_of(sides), check_radius_deg(retro_exclusion_deg)
         self.along_deg = self.velocity / self.rate_hz
         self.history: list[list[dict]] = []
 
     def parameters(self) -> dict:
         return {"prescan_spacing_deg": self.spacing, "target": self.target, "target_brtf": self.target_brtf,
                 "min_spacing_deg": self.min_spacing, "max_passes": self.max_passes,
-                "velocity_deg_s": self.velocity, "rate_hz": self.rate_hz, "plane_line": self.plane_line}
+                "velocity_deg_s": self.velocity, "rate_hz": self.rate_hz, "plane_line": self.plane_line,
+                "sides": sides_name(self.sides), "retro_exclusion_deg": self.retro_exclusion_deg}
 
     # -- the pre-scan ----------------------------------------------------------------------
     def prescan_lines(self, frame: Frame) -> list[Line]:
-        u_st = frame.straight_through_u_deg
+        u_st = frame.delta_u_deg
         h = self.spacing
         lim = 90.0 - h / 3.0
         k = np.arange(-int(np.ceil(180.0 / h)), int(np.ceil(180.0 / h)) + 1)
@@ -86,20 +95,20 @@ class Refine(Strategy):
             lines.append(Line("A", 0.0, -90.0 + EDGE_MARGIN_DEG, 90.0 - EDGE_MARGIN_DEG))
         return lines
 
-    def _sweeps(self, frame: Frame, lines: list[tuple[Line, float]], tag: str, start,
+    def _sweeps(self, lines: list[tuple[Frame, Line, float]], tag: str, start,
                 one_side: bool = False) -> list:
-        """Routed sweeps for (line, along-spacing) pairs.  one_side: lines that only the far
+        """Routed sweeps for (frame, line, along-spacing) triples.  one_side: lines that only the far
         side of the azimuth seam reaches wait for a later pass while this side has work, so
         that a pass crosses the seam (about 18 s) only when it must; a line measured in two
         parts across the seam is kept whole."""
         per_line = []
-        for k, (ln, along) in enumerate(lines):
+        for k, (frame, ln, along) in enumerate(lines):
             v = min(self.velocity, sweep_velocity_deg_s(ln.length_deg))
             parts = line_sweeps(frame, ln, v, along, f"{tag}:{ln.family}{k}")
             if parts:
                 per_line.append(parts)
         if one_side:
-            side = 1 if start[0] >= 0 else -1
+            side = 1 if start[0] >= travel_middle_deg() else -1
             here = [p for p in per_line if len(p) > 1 or any(_side(s) == side for s in p[0])]
             if any(len(p) == 1 for p in here):
                 per_line = here
@@ -246,37 +255,49 @@ class Refine(Strategy):
         return out
 
     def plans(self, inc: Incidence):
-        frame = Frame(inc)
+        frames = [Frame(inc, side, self.retro_exclusion_deg) for side in self.sides]
         history: list[dict] = []
         self.history.append(history)
         params = self.parameters()
-        sweeps = self._sweeps(frame, [(ln, self.along_deg) for ln in self.prescan_lines(frame)], "prescan",
+        sweeps = self._sweeps([(f, ln, self.along_deg) for f in frames for ln in self.prescan_lines(f)], "prescan",
                               START_POSITION_DEG)
         look: Look = yield Plan(sweeps, [(inc.theta_in_deg, inc.phi_in_deg)], self.name, params)
         here = end_position_deg(sweeps, START_POSITION_DEG)
+        active = list(frames)
         for k in range(1, self.max_passes + 1):
-            lines, cells = all_cells(look, frame)
-            est = self.estimate(cells)
-            history.append(est)
-            if est["done"]:
+            new, pass_estimates = [], []
+            for frame in list(active):
+                lines, cells = all_cells(side_look(look, frame), frame)
+                est = self.estimate(cells)
+                est["side"] = frame.side
+                history.append(est)
+                if est["done"]:
+                    active.remove(frame)
+                    continue
+                pass_estimates.append(est)
+                sel = est.pop("_selected")
+                new += [(frame, ln, along) for ln, along in
+                        _novel(self._split_lines(cells, sel, lines) + self._probe_lines(cells, sel, lines) +
+                               self._follow_lines(lines, frame), lines, frame)]
+            if not active:
                 return
-            sel = est.pop("_selected")
-            new = _novel(self._split_lines(cells, sel, lines) + self._probe_lines(cells, sel, lines) +
-                         self._follow_lines(lines, frame), lines)
-            sweeps = self._sweeps(frame, new, f"refine{k}", here, one_side=True)[:self.max_sweeps]
-            est["sweeps"] = len(sweeps)
+            sweeps = self._sweeps(new, f"refine{k}", here, one_side=True)[:self.max_sweeps]
+            for est in pass_estimates:
+                est["sweeps"] = len(sweeps)
             if not sweeps:
-                est["stopped"] = "nothing left to refine (spacing limit)"
+                for est in pass_estimates:
+                    est["stopped"] = "nothing left to refine (spacing limit)"
                 return
             look = yield Plan(sweeps, [(inc.theta_in_deg, inc.phi_in_deg)], self.name, params)
             here = end_position_deg(sweeps, here)
-        history[-1]["stopped"] = "pass limit"
+        for est in pass_estimates:
+            est["stopped"] = "pass limit"
 
     def estimate(self, cells: Cells) -> dict:
         """The error estimates of a Look's cells and which cells to refine."""
         tau = float(np.sum(cells.tau[cells.family == 0])) if len(cells) else 0.0
         if not tau > 0:
-            return {"tau": tau, "err_tau": 0.0, "err_brtf": 0.0, "done": True, "stopped": "no transmission seen"}
+            return {"tau": tau, "err_tau": 0.0, "err_brtf": 0.0, "done": True, "stopped": "no light seen"}
         t_tau, t_int = self.target * tau, self.target_brtf * tau
         score = np.maximum(cells.err_tau / t_tau, cells.err_interp / t_int)
         share = combine(cells, score)
@@ -292,9 +313,10 @@ class Refine(Strategy):
         return est
 
 
-def _novel(proposed: list[tuple[Line, float]], lines: list[MeasuredLine],
+def _novel(proposed: list[tuple[Line, float]], lines: list[MeasuredLine], frame: Frame | None = None,
            tol_deg: float = 1e-3) -> list[tuple[Line, float]]:
-    """The proposed lines less what is measured already (same family and position) and
+    """The proposed lines less what is measured already (same family and position), less
+    the shadow about the lamp (frame.shadow_deg: never measured, so never proposed) and
     less each other's overlaps: what remains of each, in pieces of at least a window."""
     covered: dict = {}
     for ln in lines:
@@ -303,7 +325,8 @@ def _novel(proposed: list[tuple[Line, float]], lines: list[MeasuredLine],
     for ln, along in sorted(proposed, key=lambda p: (p[0].family, p[0].c_deg, p[0].s0_deg)):
         key = (ln.family, round(ln.c_deg / tol_deg))
         pieces = [(ln.s0_deg, ln.s1_deg)]
-        for a, b in sorted(covered.get(key, [])):
+        shadow = frame.shadow_deg(ln.family, ln.c_deg) if frame is not None else None
+        for a, b in sorted(covered.get(key, []) + ([shadow] if shadow else [])):
             nxt = []
             for x, y in pieces:
                 if b <= x or a >= y:
@@ -336,7 +359,7 @@ def _lit_ranges(line: MeasuredLine, level: float, join_deg: float = 1.0) -> list
 def _side(s) -> int:
     """+1 / -1: the side of the azimuth seam a sweep runs on."""
     az = s.fixed[3] if s.axis == 4 else 0.5 * (s.start_deg + s.end_deg)
-    return 1 if az >= 0 else -1
+    return 1 if az >= travel_middle_deg() else -1
 
 
 def _boxes(rects: list[tuple[float, float, float, float]]) -> list[tuple[float, float, float, float, float]]:

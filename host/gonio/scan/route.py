@@ -17,7 +17,7 @@ import dataclasses
 
 import numpy as np
 
-from .detector_space import detector_kinematics, planned_run_up_deg
+from .detector_space import detector_kinematics, planned_run_up_deg, travel_middle_deg
 from .plan import Sweep
 
 
@@ -56,6 +56,7 @@ def positioning_motion(axis: int) -> tuple[float, float]:
 
 def _options(candidates: list[list[Sweep]]) -> _Options:
     cand, sweeps, axis, fixed, start, end, side, fixed_motion, swept_motion = [], [], [], [], [], [], [], [], []
+    middle = travel_middle_deg()
     for i, alts in enumerate(candidates):
         for s in alts:
             for rev in (False, True):
@@ -70,7 +71,7 @@ def _options(candidates: list[list[Sweep]]) -> _Options:
                 start.append(t.start_deg - sign * r)
                 end.append(t.end_deg + sign * r)
                 az = t.fixed[3] if t.axis == 4 else 0.5 * (t.start_deg + t.end_deg)
-                side.append(1 if az >= 0 else -1)
+                side.append(1 if az >= middle else -1)
                 fixed_motion.append(positioning_motion(other))
                 swept_motion.append(positioning_motion(t.axis))
     return _Options(np.array(cand), sweeps, np.array(axis), np.array(fixed), np.array(start), np.array(end),

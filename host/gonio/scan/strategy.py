@@ -65,6 +65,67 @@ def first_stage_plan(strategy: Strategy, incidences: list[tuple[float, float]]) 
                 firsts[0].parameters if firsts else {})
 
 
+SIDE_CHOICES = {"transmission": ("transmission",), "reflection": ("reflection",),
+                "both": ("transmission", "reflection")}
+
+
+def sides_of(choice) -> tuple[str, ...]:
+    """The hemispheres a strategy scans, from a user's choice: "transmission" (the
+    default), "reflection", "both", or a sequence of side names."""
+    if isinstance(choice, str):
+        if choice not in SIDE_CHOICES:
+            raise ValueError(f"sides {choice!r}: expected one of {', '.join(SIDE_CHOICES)}")
+        return SIDE_CHOICES[choice]
+    out = tuple(dict.fromkeys(str(c) for c in choice))
+    if not out or any(c not in SIDE_CHOICES["both"] for c in out):
+        raise ValueError(f"sides {choice!r}: expected 'transmission', 'reflection' or both")
+    return tuple(c for c in SIDE_CHOICES["both"] if c in out)
+
+
+def sides_name(sides: tuple[str, ...]) -> str:
+    """The user's word for a tuple of sides (sides_of's inverse)."""
+    return next(k for k, v in SIDE_CHOICES.items() if v == tuple(sides))
+
+
+def scanned_sides(strategy) -> tuple[str, ...]:
+    """The hemispheres a strategy scans: its own `sides`, or, for a replayed plan, the
+    `sides` its parameters record (a plan without them scanned transmission)."""
+    sides = getattr(strategy, "sides", None)
+    if sides is None:
+        plan = getattr(strategy, "plan", None)
+        sides = (getattr(plan, "parameters", None) or {}).get("sides", "transmission")
+    return sides_of(sides)
+
+
+def retro_exclusion_of(strategy) -> float:
+    """The shadow radius about the lamp a strategy planned around (retro_shadow.py),
+    its own or a replayed plan's parameter, else the default."""
+    from .retro_shadow import RETRO_EXCLUSION_DEG
+    r = getattr(strategy, "retro_exclusion_deg", None)
+    if r is None:
+        plan = getattr(strategy, "plan", None)
+        r = (getattr(plan, "parameters", None) or {}).get("retro_exclusion_deg", RETRO_EXCLUSION_DEG)
+    return float(r)
+
+
+def side_look(look: Look, frame) -> Look:
+    """The samples of a Look in the hemisphere of `frame` (detector_space.Frame): what a
+    strategy refines that side on."""
+    m = frame.contains(look.azimuth_deg, look.elevation_deg)
+    if m.all():
+        return look
+    return Look(look.azimuth_deg[m], look.elevation_deg[m], look.x_out[m], look.brtf[m], look.sigma[m],
+                look.sweep[m])
+
+
+def hemisphere_u_deg(spacing_deg: float, margin_deg: float = 0.0) -> np.ndarray:
+    """u (detector_space.py) of elevation lines evenly spaced across a hemisphere,
+    |u| < 90 - margin, each at the middle of its strip."""
+    lo, hi = -90.0 + margin_deg, 90.0 - margin_deg
+    n = int(np.floor((hi - lo) / spacing_deg))
+    return lo + spacing_deg / 2 + spacing_deg * np.arange(n)
+
+
 def transmission_azimuths_deg(swivel_deg: float, spacing_deg: float, margin_deg: float = 0.0) -> np.ndarray:
     """Detector azimuths whose elevation sweeps cover the transmission hemisphere of a sample
     swivelled by swivel_deg: the lab half-space behind the sample, azimuth in

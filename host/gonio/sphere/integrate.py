@@ -38,7 +38,11 @@ simulated aerogel.  The budget
   raster's own halves instead, added in quadrature).  (|Voronoi - trapezoid| is O(h) on sweep
   patterns and misjudges the trapezoid's O(h^2) error by orders of magnitude either
   way; the Voronoi value is still reported.)
-* sigma_missing: model uncertainty of the unmeasured part.
+* sigma_missing: model uncertainty of the unmeasured part: the grazing band's
+  (missing_band.py) and, where the caller names a hole inside the measured region (the
+  detector's shadow about the lamp), the hole's (missing_hole.py), in quadrature.  The
+  hole's estimate is the interpolation across it that the rules above already hold;
+  missing_estimate names it with the band's, and coverage leaves the hole out.
 
 Negative BRTF values (dark-subtracted noise) enter as they are: clipping them would
 bias tau upward.
@@ -52,11 +56,12 @@ import numpy as np
 from ..brtf import IncidenceBRTF, TauBudget
 from ..geometry.directions import REFLECTION, SIDES, TRANSMISSION
 from .checks import as_nonnegative_scalar
-from .directions import DEFAULT_EQUATOR_TOL_RAD
+from .directions import DEFAULT_EQUATOR_TOL_RAD, to_hemisphere_frame
 from .hemisphere import EmptyHemisphereError, Hemisphere, prepare_hemisphere
 from .triangulation import DegenerateDirectionsError
 from .merge import DEFAULT_MERGE_TOL_RAD
 from .missing_band import MissingBand, estimate_missing_band
+from .missing_hole import MissingHole, estimate_missing_hole
 from .quadratic import quadratic_correction, quadratic_correction_weights
 from .trapezoid import trapezoid_cos_weights_sr
 from .voronoi import voronoi_solid_angles_sr
@@ -76,6 +81,7 @@ class HemisphereIntegral:
     voronoi_cells_sr: np.ndarray        # (M,) Psi_i clipped to the measured region, per merged point
     trapezoid_weights_sr: np.ndarray    # (M,) cos-weighted trapezoid weights, per merged point
     hemisphere: Hemisphere
+    hole: MissingHole | None = None     # the unmeasured cap inside the region, if the caller named one
 
 
 def hemisphere_value(hemi: Hemisphere, raster_region=None) -> float:
@@ -141,7 +147,7 @@ def halving_sigma(value: float, halves) -> float:
 
 def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 0.0,
                          rel_sigma_lamp_reference: float = 0.0, raster_region=None,
-                         sigma_raster_region: float = 0.0, halves=None) -> HemisphereIntegral:
+                         sigma_raster_region: float = 0.0, halves=None, hole=None) -> HemisphereIntegral:
     """tau_dh (transmission) or rho_dh (reflection) of a prepared hemisphere, with its budget.
 
     rel_sigma_reference_beam, rel_sigma_lamp_reference: relative one-sigma of the
@@ -156,6 +162,9 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     MIN_HALVING_REACH; else 3 times that, at least |quadratic - trapezoid|) -- instead
     of |quadratic - trapezoid|, the size of the correction made (a bound,
     ~4x the error on the simulated aerogel).
+    hole: (center, radius_deg), a cap (hemisphere-frame unit vector of its centre) whose
+    directions were not measured though the region surrounds them: its share of the
+    value is reported as missing, with its own sigma (missing_hole.py).
     """
     r_sig = as_nonnegative_scalar(rel_sigma_reference_beam, "rel_sigma_reference_beam")
     r_r0 = as_nonnegative_scalar(rel_sigma_lamp_reference, "rel_sigma_lamp_reference")
@@ -173,6 +182,7 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
     measured_sr = float(w_trap.sum())
     band = estimate_missing_band(tri, f, measured_sr)
     value = value_trap + correction + band.estimate
+    gap = None if hole is None else estimate_missing_hole(tri, f, hole[0], float(hole[1]))
     reach = None
     if halves is not None:
         try:
@@ -205,12 +215,13 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
         sigma_statistical=sigma_stat,
         sigma_reference=abs(value) * float(np.hypot(r_sig, r_r0)),
         sigma_discretisation=sigma_disc,
-        sigma_missing=band.sigma,
+        sigma_missing=band.sigma if gap is None else float(np.hypot(band.sigma, gap.sigma)),
         value_voronoi=value_vor,
         value_trapezoid=value_trap,
         value_quadratic=value_quad,
-        missing_estimate=band.estimate,
-        coverage=min(measured_sr / np.pi, 1.0),
+        missing_estimate=band.estimate + (0.0 if gap is None else gap.estimate),
+        coverage=min((measured_sr - (0.0 if gap is None else gap.covered * gap.projected_solid_angle_sr)) / np.pi,
+                     1.0),
         value_half_a=None if halves is None else halves[0][0],
         value_half_b=None if halves is None else halves[1][0],
         halving_reach=reach,
@@ -219,7 +230,7 @@ def integrate_hemisphere(hemi: Hemisphere, *, rel_sigma_reference_beam: float = 
         budget=budget, side=hemi.side, n_points=len(hemi.source_index),
         n_merged_away=hemi.merged.n_merged_away, sigma_statistical_voronoi=sigma_stat_vor,
         missing=band, max_edge_deg=float(np.degrees(np.arccos(np.clip(edge_cos.min(), -1.0, 1.0)))),
-        voronoi_cells_sr=psi, trapezoid_weights_sr=w_trap, hemisphere=hemi)
+        voronoi_cells_sr=psi, trapezoid_weights_sr=w_trap, hemisphere=hemi, hole=gap)
 
 
 def hemisphere_integral(theta_out_deg, phi_out_deg, brtf, sigma, side: str, *,
@@ -257,8 +268,8 @@ def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float =
                         rel_sigma_lamp_reference: float = 0.0, sides=SIDES,
                         merge_tol_rad: float = DEFAULT_MERGE_TOL_RAD,
                         equator_tol_rad: float = DEFAULT_EQUATOR_TOL_RAD,
-                        raster_region=None, sigma_raster_region: float = 0.0,
-                        halves: dict | None = None) -> IncidenceBRTF:
+                        raster_region=None, sigma_raster_region=0.0,
+                        halves: dict | None = None, holes: dict | None = None) -> IncidenceBRTF:
     """A copy of `inc` with tau and rho (TauBudget) and solid_angle_sr filled.
 
     raster_region: (N,) bool per point of `inc`, an evenly spaced raster with its own
@@ -268,6 +279,9 @@ def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float =
     (incidence_values of each half): the side's discretisation sigma is then the P2
     value's own error by halving (integrate_hemisphere); a side missing or None keeps
     |quadratic - trapezoid|.
+    sigma_raster_region may also be {side: sigma}, for rasters in both hemispheres.
+    holes: {side: (x_center (3,) in the sample frame, radius_deg)}, an unmeasured cap
+    inside that side's region (integrate_hemisphere's hole).
 
     A side in `sides` with no measured point gets None; a side not in `sides` keeps
     what `inc` had.  solid_angle_sr is each point's Voronoi cell in its hemisphere
@@ -288,11 +302,17 @@ def integrate_incidence(inc: IncidenceBRTF, *, rel_sigma_reference_beam: float =
             out["tau" if side == TRANSMISSION else "rho"] = None
             continue
         region = _merged_region(hemi, raster_region, len(inc.brtf))
-        sigma_region = sigma_raster_region if region is not None and region.any() else 0.0
+        sigma_side = (sigma_raster_region.get(side, 0.0) if isinstance(sigma_raster_region, dict)
+                      else sigma_raster_region)
+        sigma_region = sigma_side if region is not None and region.any() else 0.0
+        hole = (holes or {}).get(side)
+        if hole is not None:
+            center = to_hemisphere_frame(np.asarray(hole[0], dtype=float)[None, :], side, equator_tol_rad)[0]
+            hole = (center, float(hole[1]))
         res = integrate_hemisphere(hemi, rel_sigma_reference_beam=rel_sigma_reference_beam,
                                    rel_sigma_lamp_reference=rel_sigma_lamp_reference,
                                    raster_region=region, sigma_raster_region=sigma_region,
-                                   halves=(halves or {}).get(side))
+                                   halves=(halves or {}).get(side), hole=hole)
         out["tau" if side == TRANSMISSION else "rho"] = res.budget
         psi = voronoi_solid_angles_sr(hemi.require_triangulation(), "hemisphere")
         share = psi / hemi.merged.counts

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import h5py
 
-from .raw import FORMAT as RAW_FORMAT
+from .raw import FORMAT as RAW_FORMAT, FORMATS_READ as RAW_FORMATS
 from .reduced import FORMAT as REDUCED_FORMAT, FORMATS_READ as REDUCED_FORMATS
 
 REDUCED, RAW, TEXT = "reduced", "raw", "text"
@@ -34,6 +34,6 @@ def file_kind(path) -> str:
         raise InputKindError(f"{path} looks like an HDF5 file but cannot be opened ({e}); expected {EXPECTED}") from e
     if fmt in REDUCED_FORMATS:
         return REDUCED
-    if fmt == RAW_FORMAT:
+    if fmt in RAW_FORMATS:
         return RAW
     raise InputKindError(f"{path} is an HDF5 file of format {fmt!r}; expected {EXPECTED}")

@@ -1,13 +1,15 @@
-"""The raw HDF5 file of a measurement (docs/formats.md, format gonio-raw/1).
+"""The raw HDF5 file of a measurement (docs/formats.md, format gonio-raw/2).
 
     /                       attrs: format, sample_name, operator_notes, created, rig, bus,
                             identity (JSON), eds_sha256, eds_version, node_id, scales (JSON),
                             kinematics (JSON), strategy, plan (JSON), plan_status,
-                            replayed_plan (the plan file, for gonio measure --plan)
+                            replayed_plan (the plan file, for gonio measure --plan),
+                            faces (JSON: the faces measured, in order), incidence_faces
+                            (JSON: the face of each of the plan's incidences)
     /dark/sweep_NNNN        shutter closed, one gain stage per sweep
     /reference/sweep_NNNN   the empty holder: the beam itself
     /calibration/...        calibration sweeps (bidirectional passes through the beam)
-    /incidence_KK           attrs: theta_in_deg, phi_in_deg, rotation_deg, swivel_deg
+    /incidence_KK           attrs: theta_in_deg, phi_in_deg, rotation_deg, swivel_deg, face
     /incidence_KK/sweep_NNNN
     /events                 attrs: JSON list of emergencies and warnings, in order
 
@@ -15,7 +17,14 @@ Each sweep group holds the decoded samples as datasets -- seq (u1), time_us (i8)
 detector_raw, reference_raw, position (i4; the swept axis's latched increments),
 gain_stage (u1), flags (u1: gain-and-flags byte of the stream) -- and as attributes the
 sweep as planned (JSON), the command in increments, the rate and conversion period,
-the positions of all axes before it, the counts kept/decoded/missing, and the rig time.
+the positions of all axes before it, the counts kept/decoded/missing, the rig time, and
+`face`, the sample's face toward the lamp, on the sweeps measured with the sample in the
+holder (not on the dark's or the empty holder's).  An incidence's face is "front" or
+"back" (gonio.brtf: the back face's frame is the front frame turned 180 deg about y, so
+the same axis angles describe either face in its own frame).
+
+gonio-raw/1 files, from before the sample could be turned over, are read as what they
+are: every incidence on the front face (RawRun.face).
 The file is flushed after every sweep, so an interrupted run keeps what was measured.
 `plan` is written when the run starts, as planned (plan_status "planned": a replayed plan
 whole, else each incidence's first stage), and replaced by the plan as executed -- dark,
@@ -31,7 +40,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-FORMAT = "gonio-raw/1"
+FORMAT = "gonio-raw/2"
+FORMATS_READ = ("gonio-raw/1", FORMAT)
+FACES = ("front", "back")
 GROUPS = {"dark": "dark", "reference": "reference", "calibration": "calibration"}
 
 
@@ -67,6 +78,7 @@ class RawWriter:
         self.f.attrs["events"] = "[]"
         self.f.flush()
         self._counts: dict[str, int] = {}
+        self.face: str | None = None    # the face toward the lamp while the sample is in the holder
 
     def set_attrs(self, group: str | None, **attrs) -> None:
         g = self.f if group is None else self.f.require_group(group)
@@ -104,6 +116,8 @@ class RawWriter:
                  "positions_before": json.dumps({str(k): int(v) for k, v in result.positions.items()}),
                  "rig_time_s": json.dumps(list(result.rig_time_s)),
                  "emergencies": json.dumps([e.describe() for e in result.emergencies])}
+        if self.face is not None:
+            attrs["face"] = self.face
         for k, v in datasets.items():
             v.flags.writeable = False   # the record is what the file holds: nobody changes it
             g.create_dataset(k, data=v)
@@ -128,10 +142,11 @@ class RawRun:
         except OSError as e:
             raise RawFileError(f"{self.path} is not an HDF5 file: {e}") from e
         fmt = self.f.attrs.get("format")
-        if fmt != FORMAT:
+        if fmt not in FORMATS_READ:
             self.f.close()
-            raise RawFileError(f"{self.path} has format {fmt!r}; this version reads {FORMAT!r} "
+            raise RawFileError(f"{self.path} has format {fmt!r}; this version reads {', '.join(FORMATS_READ)} "
                                f"(a reduced file? use `gonio integrate` or `gonio fit` on it)")
+        self.format = str(fmt)
 
     def attr(self, name, default=None):
         v = self.f.attrs.get(name, default)
@@ -146,6 +161,20 @@ class RawRun:
 
     def incidences(self) -> list[str]:
         return sorted(k for k in self.f if k.startswith("incidence_"))
+
+    def face(self, group: str) -> str:
+        """The face of incidence `group` toward the lamp: its `face` attribute; "front" in
+        a gonio-raw/1 file, whose runs never turned the sample."""
+        g = self.f[group]
+        if "face" not in g.attrs:
+            if self.format == "gonio-raw/1":
+                return "front"
+            raise RawFileError(f"{self.path}:{group} has no face attribute; a {self.format} incidence names "
+                               f"its face ({', '.join(FACES)})")
+        face = str(g.attrs["face"])
+        if face not in FACES:
+            raise RawFileError(f"{self.path}:{group} has face {face!r}; expected one of {', '.join(FACES)}")
+        return face
 
     def close(self) -> None:
         self.f.close()

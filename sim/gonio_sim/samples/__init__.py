@@ -11,6 +11,7 @@ from .aerogel import Aerogel
 from .base import Band, Delta, Ring, Sample
 from .honeycomb import Honeycomb
 from .lamella import Lamella
+from .laminate import Laminate
 from .pabopto import PabOptoError, Tabulated, load_pabopto
 from .plugin import PluginError, PluginSample, load_plugin
 from .polymer import Polymer
@@ -24,10 +25,11 @@ BUILTIN = {
     "clear": Clear,
     "honeycomb": Honeycomb,
     "lamella": Lamella,
+    "laminate": Laminate,
 }
 
 __all__ = ["BUILTIN", "Band", "Delta", "Ring", "Sample", "get_sample", "PabOptoError", "PluginError",
-           "Aerogel", "Clear", "Empty", "Honeycomb", "Lamella", "Lambert", "Polymer", "PluginSample", "Tabulated"]
+           "Aerogel", "Clear", "Empty", "Honeycomb", "Lamella", "Laminate", "Lambert", "Polymer", "PluginSample", "Tabulated"]
 
 
 def get_sample(spec=None, **params) -> Sample:

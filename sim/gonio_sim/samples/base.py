@@ -18,8 +18,10 @@ unit vectors (..., 3) in the sample frame, 1/sr, both hemispheres.  deltas/rings
 describe one incidence.  tau_dh and rho_dh are exact (closed form or a quadrature
 accurate to 1e-9) and include the singular parts.
 
-Samples are taken as front/back symmetric: lit from the back (x_in_z < 0), a sample
-behaves as its mirror image lit from the front.
+Samples are front/back symmetric unless they say otherwise (symmetric_faces): lit from
+the back (x_in_z < 0), such a sample behaves as its mirror image lit from the front.  A
+sample whose faces differ (laminate.py) overrides the public methods and takes back-lit
+directions as they come, in the front frame.
 """
 from __future__ import annotations
 
@@ -91,6 +93,7 @@ class Sample:
 
     name = "sample"
     has_smooth = True      # False: the product-rule average can be skipped
+    symmetric_faces = True  # lit from the back it is its mirror image lit from the front
 
     # -- the finite BRTF -----------------------------------------------------------------
     def brtf(self, x_in, x_out) -> np.ndarray:
@@ -162,16 +165,18 @@ class Sample:
         return self.flux(incidence(theta_in_deg, phi_in_deg))[1]
 
     def singular_flux(self, x_in) -> tuple[float, float]:
-        """(transmitted, reflected) flux of the deltas and rings."""
+        """(transmitted, reflected) flux of the deltas and rings: transmitted is what
+        leaves on the side away from the lit face."""
         t = r = 0.0
+        lit = 1.0 if np.asarray(x_in, dtype=float)[2] >= 0 else -1.0
         for d in self.deltas(x_in):
-            if d.direction[2] < 0:
+            if lit * d.direction[2] < 0:
                 t += d.weight
             else:
                 r += d.weight
         for ring in self.rings(x_in):
             w = float(np.sum(ring.weights))
-            if ring.theta_rad > math.pi / 2:
+            if lit * math.cos(ring.theta_rad) < 0:
                 t += w
             else:
                 r += w
@@ -191,9 +196,12 @@ def incidence(theta_in_deg: float, phi_in_deg: float = 0.0) -> np.ndarray:
 def numeric_flux(sample, x_in, n_mu: int = 160, n_phi: int = 256) -> tuple[float, float]:
     """(tau_dh, rho_dh) of the finite BRTF by Gauss-Legendre x trapezoid quadrature over
     each hemisphere, plus the singular parts; for samples without a closed form.
-    Accurate to ~1e-9 for BRTFs smooth on a few-degree scale."""
+    Accurate to ~1e-9 for BRTFs smooth on a few-degree scale.  x_in from either face
+    (z < 0: lit on the back, transmission toward +z)."""
     dirs, w = hemisphere_rule(n_mu, n_phi)
     x_in = np.asarray(x_in, dtype=float)
+    if x_in[2] < 0:
+        dirs = dirs * _FLIP          # the hemisphere behind the lit face
     xi = np.broadcast_to(x_in, dirs.shape)
     tau = float(np.sum(sample.brtf(xi, dirs) * np.abs(dirs[:, 2]) * w))
     up = dirs * _FLIP
