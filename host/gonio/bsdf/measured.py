@@ -261,10 +261,7 @@ def warp_polar_deg(alpha_deg, a_deg: float, b_deg: float):
     """(alpha', d alpha'/d alpha) of the polar warp: the monotone piecewise-linear map of
     [0, 90] deg (the angle from the hemisphere frame's pole) onto itself with a -> b."""
     alpha = np.asarray(alpha_deg, float)
-    if a_deg > _SAME_DEG:
-        lo_slope = b_deg / a_deg
-    else:
-        lo_slope = 0.0
+    lo_slope = b_deg / a_deg if a_deg > _SAME_DEG else 0.0       # from the pole: an empty segment
     hi_slope = (90.0 - b_deg) / (90.0 - a_deg)
     low = alpha <= a_deg
     out = np.where(low, alpha * lo_slope, b_deg + (alpha - a_deg) * hi_slope)
