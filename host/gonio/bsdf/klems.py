@@ -134,14 +134,34 @@ def _boundary_distance(b: np.ndarray) -> np.ndarray:
     return np.radians(np.minimum(d_theta, d_phi))
 
 
+def _patch_and_boundary_distance(b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(kb.patch_index(b), _boundary_distance(b)) from one evaluation of the angles: the
+    same operations as those two, so the same values, at half the cost per point."""
+    theta = np.degrees(np.arctan2(np.hypot(b[:, 0], b[:, 1]), np.abs(b[:, 2])))
+    ring = np.minimum(np.searchsorted(kb.RING_UPPER_DEG, theta, side="right"), kb.RING_NPHI.size - 1)
+    n = kb.RING_NPHI[ring]
+    phi = np.degrees(np.arctan2(b[:, 1], b[:, 0])) % 360.0
+    k = np.floor(phi * n / 360.0 + 0.5).astype(int) % n
+    starts = np.concatenate([[0], np.cumsum(kb.RING_NPHI)[:-1]])
+    # the nearest ring edge is one of the two about theta: min |theta - edge| over them
+    edges = kb.RING_LOWER_DEG[1:]
+    j = np.clip(np.searchsorted(edges, theta), 1, len(edges) - 1)
+    d_theta = np.minimum(np.abs(theta - edges[j - 1]), np.abs(theta - edges[j]))
+    width = 360.0 / n
+    frac = (phi / width + 0.5) % 1.0
+    d_phi = np.minimum(frac, 1.0 - frac) * width * np.sin(np.radians(theta))
+    d_phi = np.where(n == 1, np.inf, d_phi)
+    return starts[ring] + k, np.radians(np.minimum(d_theta, d_phi))
+
+
 def bin_fluxes(component: str, fp) -> np.ndarray:
     """(145,) the FluxPoints' fluxes per outgoing patch: each point's flux over the disc of
     its cell, each delta whole in its patch."""
     x, flux = fp.x_out, fp.flux
     radius = np.arccos(np.clip(1.0 - fp.cell_sr / (2 * np.pi), -1.0, 1.0))
     b = _basis_vectors(component, x)
-    centre = kb.patch_index(b)
-    straddles = _boundary_distance(b) < 1.05 * radius
+    centre, dist = _patch_and_boundary_distance(b)
+    straddles = dist < 1.05 * radius
     out = np.bincount(centre[~straddles], weights=flux[~straddles], minlength=kb.N_PATCHES)
     idx = np.flatnonzero(straddles)
     offsets = _disc_offsets(_DISC_SUB)

@@ -38,6 +38,24 @@ def locate_directions(tri: HemisphereTriangulation, local_queries,
     """
     q = as_unit_vectors(local_queries, "local_queries")
     tol = as_nonnegative_scalar(boundary_tol_rad, "boundary_tol_rad")
+    # A spherical triangle's points lie no lower than its lowest vertex, and a query
+    # within tol of an edge no more than ~tol below it: a query well below every vertex
+    # is outside without a walk (and far from every vertex, the slowest k-d queries).
+    z_lo = tri.derived.get("lowest_z")
+    if z_lo is None:
+        z_lo = tri.derived["lowest_z"] = float(tri.vertices[:, 2].min()) if len(tri.vertices) else 0.0
+    if z_lo >= 0.0 and len(q):
+        below = q[:, 2] < z_lo - (2.0 * tol + 1e-9)
+        if np.any(below):
+            found = np.full(len(q), -1)
+            bary = np.zeros((len(q), 3))
+            rest = np.flatnonzero(~below)
+            found[rest], bary[rest] = _locate(tri, q[rest], tol)
+            return found, bary
+    return _locate(tri, q, tol)
+
+
+def _locate(tri: HemisphereTriangulation, q: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
     nq = len(q)
     found = np.full(nq, -1)
     bary = np.zeros((nq, 3))
@@ -51,14 +69,21 @@ def locate_directions(tri: HemisphereTriangulation, local_queries,
     verts = tri.vertices
     max_steps = 64 + 16 * int(np.sqrt(len(tri.triangles)))
     rng = np.random.default_rng(0x5EED)
+    # each triangle's corners and |det| once, not per step of the walk (the same values)
+    corners = tri.derived.get("corners")
+    if corners is None:
+        corners = tri.derived["corners"] = verts[tri.triangles]
+        tri.derived["corner_det"] = np.abs(det3(corners[:, 0], corners[:, 1], corners[:, 2]))
+    corner_det = tri.derived["corner_det"]
     for step in range(max_steps):
         if len(active) == 0:
             break
         t = cur[active]
         qa = q[active]
-        a, b, c = (verts[tri.triangles[t, k]] for k in range(3))
+        abc = corners[t]
+        a, b, c = abc[:, 0], abc[:, 1], abc[:, 2]
         s = np.stack([det3(qa, b, c), det3(a, qa, c), det3(a, b, qa)], axis=1)
-        scale = np.abs(det3(a, b, c))
+        scale = corner_det[t]
         k = np.argmin(s, axis=1)
         smin = s[np.arange(len(t)), k]
         if step >= 8:  # random among the edges the query is beyond: no cycles
