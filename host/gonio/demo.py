@@ -1,17 +1,16 @@
 """`make demo`: the main job on the simulated rig, end to end.
 
-Measures aerogel at theta_in 0, 30 and 60 deg and honeycomb at 0 and 5 deg (the two runs
-in parallel, one per core), so that the whole job stays near five minutes here.  The
-honeycomb's second incidence is what gives its tau_dh the lamp-pointing term (the slope of
-tau_dh in theta_in from neighbouring incidences, reduce/pointing.py): at 0 deg alone its
-sigma is 1.3e-6 against an error of 1.1e-4.  Honeycomb at 30 and 60 deg is left out: its
-ring of directions there is long and thin, and refine spends 5,895 s of rig time (667 s of
-wall time; the demo 845 s in all) resolving it at 0 and 30 deg on the simulated rig, and
-needs about 7,300 s in the strategy lab at 60 deg.  Then it reduces them, integrates
-tau_dh +- sigma (gonio integrate), fits the aerogel with the
-two-stage cosgauss model, writes every export, draws the plots, and writes
-demo-output/summary.md with each tau_dh beside the simulator's truth.  The truth comes
-from `gonio-sim truth --json`: the host never imports the simulator.
+Measures aerogel and honeycomb at theta_in 0, 30 and 60 deg, each a whole measurement:
+both hemispheres (transmission and reflection) of both faces, the simulator's operator
+turning the sample over between them (the two runs in parallel, one per core).  The
+aerogel is smooth and scanned uniformly; the honeycomb's thin ring of directions is
+followed by the `features` strategy.  Then it reduces them, integrates tau_dh and
+rho_dh +- sigma per face and incidence (gonio integrate), checks reciprocity on the data
+(gonio reduce), writes per sample the four-matrix Klems BSDF and the tensor tree from the
+measured data themselves (klems-data, ttree-data: peaks and transmittance kept), fits the
+aerogel with the two-stage cosgauss model for the model-based files, draws the plots, and
+writes demo-output/summary.md with each value beside the simulator's truth.  The truth
+comes from `gonio-sim truth --json`: the host never imports the simulator.
 
     python -m gonio.demo [--out demo-output] [--quick]
 """
@@ -31,7 +30,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 SAMPLES = {  # sample -> (strategy, extra arguments, incidences): aerogel is smooth, honeycomb a sharp ring
     "aerogel": ("uniform", ["--spacing", "8"], "0,30,60"),
-    "honeycomb": ("refine", [], "0,5"),
+    "honeycomb": ("features", [], "0,30,60"),
 }
 # a whole measurement: both hemispheres of both faces, so the BSDF files hold all four
 # matrices from the data themselves (Tf, Rf, Tb, Rb)
