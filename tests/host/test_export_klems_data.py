@@ -247,7 +247,8 @@ def test_smooth_samples_between_dense_incidences_within_one_percent(sample, tmp_
         if theta < 75.0:
             assert value == pytest.approx(true, rel=0.01), (sample, theta)
         else:       # between 75 and 85, where tau_dh falls fastest: +4.0 % aerogel, +4.6 % polymer
-            assert abs(value - true) <= 2 * sigma, (sample, theta, value, sigma, true)
+            # + round-off: a Lambertian's rule is exact, its sigma 0 and its value 1 + 4e-16
+            assert abs(value - true) <= 2 * sigma + 1e-12, (sample, theta, value, sigma, true)
 
 
 def test_gonio_export_klems_data_of_a_short_simulated_measurement(tmp_path):
