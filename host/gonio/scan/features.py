@@ -311,12 +311,8 @@ class Features(Refine):
                 new += [(frame, ln, along) for ln, along in _novel(proposed + theirs, lines, frame)]
             if not active:
                 return
-            sweeps = self._sweeps(new, f"features{k}", here, one_side=True)[:self.max_sweeps]
-            for est in pass_estimates:
-                est["sweeps"] = len(sweeps)
+            sweeps = self._pass_sweeps(new, f"features{k}", here, pass_estimates)
             if not sweeps:
-                for est in pass_estimates:
-                    est["stopped"] = "nothing left to refine (spacing limit)"
                 return
             look = yield Plan(sweeps, [(inc.theta_in_deg, inc.phi_in_deg)], self.name, params)
             here = end_position_deg(sweeps, here)

@@ -281,17 +281,23 @@ class Refine(Strategy):
                                self._follow_lines(lines, frame), lines, frame)]
             if not active:
                 return
-            sweeps = self._sweeps(new, f"refine{k}", here, one_side=True)[:self.max_sweeps]
-            for est in pass_estimates:
-                est["sweeps"] = len(sweeps)
+            sweeps = self._pass_sweeps(new, f"refine{k}", here, pass_estimates)
             if not sweeps:
-                for est in pass_estimates:
-                    est["stopped"] = "nothing left to refine (spacing limit)"
                 return
             look = yield Plan(sweeps, [(inc.theta_in_deg, inc.phi_in_deg)], self.name, params)
             here = end_position_deg(sweeps, here)
         for est in pass_estimates:
             est["stopped"] = "pass limit"
+
+    def _pass_sweeps(self, new, tag: str, here, pass_estimates: list[dict]) -> list:
+        """The routed sweeps of one pass (at most max_sweeps), each estimate told how many;
+        none left: every estimate says it stopped at the spacing limit."""
+        sweeps = self._sweeps(new, tag, here, one_side=True)[:self.max_sweeps]
+        for est in pass_estimates:
+            est["sweeps"] = len(sweeps)
+            if not sweeps:
+                est["stopped"] = "nothing left to refine (spacing limit)"
+        return sweeps
 
     def estimate(self, cells: Cells) -> dict:
         """The error estimates of a Look's cells and which cells to refine."""
