@@ -65,37 +65,29 @@ class Operator:
         self.served = True
         return True
 
-    def remove_sample(self) -> None:
+    def _act(self, action: str, done: str, request: str) -> None:
+        """`action` by the simulator's operator in-process or at its live endpoint (then
+        `done` is said), else a person is asked with `request`."""
         if self.hands is not None:
-            self.hands.remove_sample()
-            self.say("operator (simulated): sample holder emptied")
-        elif self._endpoint_hands("remove_sample"):
-            self.say(f"operator (simulated, at the live endpoint {self.endpoint[0]}:{self.endpoint[1]}): "
-                     f"sample holder emptied")
+            getattr(self.hands, action)()
+            face = getattr(self.hands, "face", None) if action == "turn_sample" else None
+            self.say(f"operator (simulated): {done}" + (f", {face} face to the lamp" if face else ""))
+        elif self._endpoint_hands(action):
+            self.say(f"operator (simulated, at the live endpoint {self.endpoint[0]}:{self.endpoint[1]}): {done}")
         else:
-            self.ask("Remove the sample (empty holder) and press Enter ")
+            self.ask(request)
+
+    def remove_sample(self) -> None:
+        self._act("remove_sample", "sample holder emptied", "Remove the sample (empty holder) and press Enter ")
 
     def insert_sample(self, name: str) -> None:
-        if self.hands is not None:
-            self.hands.insert_sample()
-            self.say(f"operator (simulated): sample '{name}' inserted")
-        elif self._endpoint_hands("insert_sample"):
-            self.say(f"operator (simulated, at the live endpoint {self.endpoint[0]}:{self.endpoint[1]}): "
-                     f"sample '{name}' inserted")
-        else:
-            self.ask(f"Insert the sample '{name}' and press Enter ")
+        self._act("insert_sample", f"sample '{name}' inserted", f"Insert the sample '{name}' and press Enter ")
 
     def turn_sample(self, name: str) -> None:
         """The sample turned over in its holder, a half turn about its own vertical (y)
         axis, so that its back face meets the beam: the back face's frame is then the
         front frame turned 180 deg about y (gonio.brtf), and the same axis positions set
         the same incidences on it."""
-        if self.hands is not None:
-            self.hands.turn_sample()
-            self.say(f"operator (simulated): sample '{name}' turned over, {self.hands.face} face to the lamp")
-        elif self._endpoint_hands("turn_sample"):
-            self.say(f"operator (simulated, at the live endpoint {self.endpoint[0]}:{self.endpoint[1]}): "
-                     f"sample '{name}' turned over")
-        else:
-            self.ask(f"Turn the sample '{name}' over -- a half turn about its vertical axis, so that its back "
-                     f"face meets the beam and its top stays on top -- and press Enter ")
+        self._act("turn_sample", f"sample '{name}' turned over",
+                  f"Turn the sample '{name}' over -- a half turn about its vertical axis, so that its back "
+                  f"face meets the beam and its top stays on top -- and press Enter ")
