@@ -75,7 +75,7 @@ class AnalyticBSDF:
             f = f + self.ring_amp * np.exp(-0.5 * ((th - self.ring_theta_deg) / self.ring_width_deg) ** 2)
         return np.where(x[..., 2] < 0, f, 0.0)
 
-    def brtf(self, component, theta_in_deg, phi_in_deg, x_out):
+    def brtf(self, component, theta_in_deg, phi_in_deg, x_out, *, lookup=False):  # exact: lookup changes nothing
         x = np.asarray(x_out, dtype=float)
         if component.startswith("Transmission"):
             return self._transmission(theta_in_deg, phi_in_deg, x)

@@ -40,6 +40,7 @@ import gonio
 from ..brtf import ReducedRun
 from ..export import klems_basis as kb
 from ..export.klems_xml import klems_document
+from ..storage.safe_write import write_text
 from .measured import BACK_TO_FRONT, MeasuredBSDF, split_component
 
 _ANGLES_DEG = 1e-6
@@ -260,6 +261,6 @@ def write_klems_data_xml(data, path, *, assume_symmetric: bool = False, source: 
                    f"{' of ' + source if source else ''}, {now}, no model. BTDF in 1/sr, rows outgoing, columns "
                    f"incident; measured front face = WINDOW front = outside. {how}. "
                    + " ".join(notes))
-        path.write_text(klems_document(bsdf.sample_name or "gonio sample", matrices, comment))
+        write_text(path, klems_document(bsdf.sample_name or "gonio sample", matrices, comment))
     return DataKlemsExport(path=path, matrices=matrices, hemispherical=hemi, components=dict(bsdf.components),
                            measured=measured, clipped_fraction=clipped, notes=notes)

@@ -88,6 +88,7 @@ from ..sphere.integrate import integrate_incidence
 from ..sphere.interpolate import interpolate
 from ..sphere.locate import locate_directions
 from ..sphere.voronoi import voronoi_solid_angles_sr
+from .disk_square import disk_to_square, square_to_disk
 from .theta_in import interpolate_theta_in
 
 COMPONENTS = ("Transmission Front", "Reflection Front", "Transmission Back", "Reflection Back")
@@ -97,7 +98,8 @@ DELTA_MAX_RMS_DEG = 1.0     # ... if its excess is this narrow (rms radius about
 PEAK_CONTRAST = 20.0        # ... and its peak this many times the background around it
 DELTA_MIN_SHARE = 1e-3      # ... and it carries at least this share of the hemisphere's flux
 MISSING_GRID_DEG = 1.0      # cells of the unmeasured region that receive the missing-band estimate
-GAP_GRID_DEG = 2.0          # cells of the horizon wedge a move uncovers
+LOOKUP_GRID = 512           # squares per side of a measured incidence's lookup grid (brtf_lookup)
+GAP_GRID_DEG = 1.0          # cells of the horizon wedge a move uncovers (2 deg: patches 3-8 % off a 0.5-deg grid)
 RECIPROCITY_GRID_DEG = 2.0  # outgoing cells of a component obtained by reciprocity
 NO_FLUX = 1e-9              # a hemispherical value this small is no light at all
 MOVES = ("auto", "turn", "warp")   # MeasuredBSDF(move=): chosen per interval by the data, or forced
@@ -203,6 +205,42 @@ class MeasuredIncidence:
         flux = self.brtf_values * self.local[:, 2] * self.cell_sr
         return FluxPoints(self.x_out.copy(), flux, self.cell_sr.copy(), [(d.copy(), f) for d, f in self.deltas])
 
+    @functools.cached_property
+    def _lookup_grid(self) -> np.ndarray:
+        """brtf_local at the centres of LOOKUP_GRID x LOOKUP_GRID squares (_lookup_disk's
+        map of the hemisphere frame), made once."""
+        n = LOOKUP_GRID
+        u = (np.arange(n) + 0.5) / n
+        dx, dy = square_to_disk(*np.meshgrid(u, u, indexing="ij"))
+        rho = np.hypot(dx, dy)
+        alpha = rho * (np.pi / 2)
+        s = np.where(rho > 0, np.sin(alpha) / np.maximum(rho, 1e-300), 0.0)
+        q = np.stack([dx * s, dy * s, np.cos(alpha)], axis=-1).reshape(-1, 3)
+        return self.brtf_local(q / np.linalg.norm(q, axis=1)[:, None]).reshape(n, n)
+
+    def brtf_lookup(self, q: np.ndarray) -> np.ndarray:
+        """brtf_local at hemisphere-frame directions q (M, 3), bilinear between its values
+        on the squares of _lookup_grid: O(1) a direction against a point location each.
+        The grid is Radiance's concentric square-to-disk map over the azimuthal-
+        equidistant disk (radius alpha / 90 deg), so its squares are ~90/(LOOKUP_GRID/2)
+        deg wide everywhere -- up to the horizon, where a move brings a measured
+        incidence's grazing rim into the middle of another -- and a tensor tree's cell
+        average of sub-samples sees the interpolant, not the grid (the ttree-data export;
+        point values stay with brtf_local)."""
+        g = self._lookup_grid
+        n = g.shape[0]
+        r = np.hypot(q[:, 0], q[:, 1])
+        alpha = np.arctan2(r, q[:, 2])
+        k = np.where(r > 0, alpha / (np.pi / 2) / np.maximum(r, 1e-300), 0.0)
+        sx, sy = disk_to_square(q[:, 0] * k, q[:, 1] * k)
+        fx = np.clip(sx * n - 0.5, 0.0, n - 1.0)
+        fy = np.clip(sy * n - 0.5, 0.0, n - 1.0)
+        ix = np.minimum(fx.astype(int), n - 2)
+        iy = np.minimum(fy.astype(int), n - 2)
+        tx, ty = fx - ix, fy - iy
+        return ((1 - tx) * (1 - ty) * g[ix, iy] + tx * (1 - ty) * g[ix + 1, iy]
+                + (1 - tx) * ty * g[ix, iy + 1] + tx * ty * g[ix + 1, iy + 1])
+
     def brtf_local(self, q: np.ndarray) -> np.ndarray:
         """The interpolated BRTF at hemisphere-frame directions q (M, 3): linear on the
         measured triangles, the nearest point (a missing-region cell) outside them."""
@@ -222,7 +260,7 @@ def _on_side(v, side) -> np.ndarray:
     return (v[..., 2] <= 0) if side == TRANSMISSION else (v[..., 2] >= 0)
 
 
-def moved_brtf(m: MeasuredIncidence, rot: Rotation, x_out) -> np.ndarray:
+def moved_brtf(m: MeasuredIncidence, rot: Rotation, x_out, lookup: bool = False) -> np.ndarray:
     """The BRTF of measured incidence m moved by rot, at lit-frame directions x_out (M, 3)
     on m's side: f_m(R^-1 x), and where R^-1 x lies beyond the horizon (the part of the
     moved hemisphere no measured direction reaches) f_m at its mirror image in the
@@ -230,7 +268,8 @@ def moved_brtf(m: MeasuredIncidence, rot: Rotation, x_out) -> np.ndarray:
     back = rot.inv().apply(np.atleast_2d(x_out))
     beyond = ~_on_side(back, m.side)
     back[beyond, 2] = -back[beyond, 2]
-    return m.brtf_local(to_hemisphere_frame(_onto_side(back, m.side), m.side))
+    q = to_hemisphere_frame(_onto_side(back, m.side), m.side)
+    return m.brtf_lookup(q) if lookup else m.brtf_local(q)
 
 
 def moved_distribution(m: MeasuredIncidence, rot: Rotation, dtheta_deg: float):
@@ -338,12 +377,13 @@ class Move:
         q = np.stack([np.sin(t) * np.cos(az), np.sin(t) * np.sin(az), np.cos(t)], axis=1)
         return q, sr2, flux
 
-    def brtf(self, m: "MeasuredIncidence", x_out) -> np.ndarray:
+    def brtf(self, m: "MeasuredIncidence", x_out, lookup: bool = False) -> np.ndarray:
         """The moved BRTF at lit-frame directions x_out (M, 3) on m's side (moved_brtf for
         the turn; the warp's the measured BRTF at the preimage times the ratio of cos x
-        solid angle that keeps each cell's flux; zero where nothing maps)."""
+        solid angle that keeps each cell's flux; zero where nothing maps); lookup: from
+        the measured incidence's lookup grid (MeasuredIncidence.brtf_lookup)."""
         if not self._warps:
-            return moved_brtf(m, self.rotation, x_out)
+            return moved_brtf(m, self.rotation, x_out, lookup)
         a, b = self.theta_from_deg, self.theta_to_deg
         q = to_hemisphere_frame(_onto_side(np.atleast_2d(np.asarray(x_out, float)), m.side), m.side)
         alpha2 = np.degrees(np.arccos(np.clip(q[:, 2], -1.0, 1.0)))
@@ -355,7 +395,7 @@ class Move:
         s1, s2 = np.sin(t), np.sin(np.radians(alpha2))
         ratio = np.where(s2 > 1e-12, s1 / np.maximum(s2, 1e-300), 1.0 / np.maximum(slope, 1e-300))
         jac = np.cos(t) * ratio / np.maximum(np.cos(np.radians(alpha2)) * slope, 1e-300)
-        out = m.brtf_local(y) * jac
+        out = (m.brtf_lookup(y) if lookup else m.brtf_local(y)) * jac
         if a <= _SAME_DEG:
             out[alpha2 < b] = 0.0              # inside the ring the pole went round: no preimage
         return out
@@ -674,10 +714,13 @@ class MeasuredBSDF:
         fp = self._blend(component, theta, phi)[0]
         return FluxPoints(fp.x_out.copy(), fp.flux.copy(), fp.cell_sr.copy(), [(d.copy(), f) for d, f in fp.deltas])
 
-    def brtf(self, component: str, theta_in_deg: float, phi_in_deg: float, x_out) -> np.ndarray:
+    def brtf(self, component: str, theta_in_deg: float, phi_in_deg: float, x_out, *,
+             lookup: bool = False) -> np.ndarray:
         """The BRTF (1/sr) at x_out (M, 3), lit-face frame, consistent with flux_points:
         the blend of the moved neighbouring measured incidences, scaled alike.  Zero in
-        the other hemisphere; deltas are not in it (flux_points carries them)."""
+        the other hemisphere; deltas are not in it (flux_points carries them).  lookup:
+        each measured incidence's BRTF from its lookup grid (brtf_lookup; for averages
+        over many directions, e.g. a tensor tree's cells), not a point location each."""
         self._require(component)
         theta, phi = _checked_incidence(theta_in_deg, phi_in_deg)
         x_out = np.atleast_2d(np.asarray(x_out, dtype=float))
@@ -695,7 +738,7 @@ class MeasuredBSDF:
         out = np.zeros(len(x_out))
         on_side = (x_out[:, 2] <= 0) if side == TRANSMISSION else (x_out[:, 2] >= 0)
         for m, w, move in parts:
-            out[np.flatnonzero(on_side)] += c * w * move.brtf(m, x_out[on_side])
+            out[np.flatnonzero(on_side)] += c * w * move.brtf(m, x_out[on_side], lookup)
         return out
 
     def brtf_pairs(self, component: str, x_in, x_out) -> np.ndarray:
@@ -714,9 +757,40 @@ class MeasuredBSDF:
         return float(self.brtf(component, theta, phi, x[None])[0])
 
     # -- building blocks -----------------------------------------------------------------
+    def _isotropic_turn(self, component, theta, phi) -> float | None:
+        """The phi_in at which an incidence's blend is made and then turned about z, or None.
+
+        With one phi_in measured (the sample taken as isotropic) every move is the one to
+        the measured phi_in followed by a turn about z by the difference (move_rotation:
+        Ra(phi) Rz(dphi) = Rz(dphi) Ra(phi_m); the warp keeps azimuths relative to the
+        plane of incidence), so the blend at (theta, phi) is the blend at (theta, phi_m)
+        turned: one blend per theta_in instead of one per incident patch (a Klems matrix
+        has 9 theta_in rings and 145 patches).  Only the horizon cells a move uncovers sit
+        on the turned grid instead of their own; they partition the same wedge."""
+        if theta < _NORMAL_DEG:
+            return None
+        incs = self._measured[component]
+        phis = sorted({round(m.phi_in_deg % 360.0, 6) for m in incs if m.theta_in_deg > _NORMAL_DEG})
+        if len(phis) > 1:
+            return None
+        phi_m = round(float(phis[0] if phis else incs[0].phi_in_deg) % 360.0, 9)
+        return None if _phi_dist(phi, phi_m) < _SAME_DEG else phi_m
+
+    def _parts(self, component, theta, phi) -> list:
+        side, _ = split_component(component)
+        return [(m, w, Move(kind, m.theta_in_deg, m.phi_in_deg, theta, phi, side))
+                for m, w, kind in self._neighbours(component, theta, phi)]
+
     @functools.lru_cache(maxsize=512)
     def _blend(self, component, theta, phi):
         """(FluxPoints, [(MeasuredIncidence, weight, Move)], scale c) of an incidence."""
+        phi_m = self._isotropic_turn(component, theta, phi)
+        if phi_m is not None:
+            base, _, c = self._blend(component, theta, phi_m)
+            turn = Rotation.from_rotvec([0.0, 0.0, np.radians(phi - phi_m)])
+            fp = FluxPoints(turn.apply(base.x_out), base.flux, base.cell_sr,
+                            [(turn.apply(d), f) for d, f in base.deltas])
+            return fp, self._parts(component, theta, phi), c
         side, _ = split_component(component)
         parts = []
         xs, fl, cs, ds = [], [], [], []
@@ -779,6 +853,9 @@ class MeasuredBSDF:
     def _blend_light(self, component, theta, phi):
         """The scale and moved parts of an incidence without building its FluxPoints:
         (None, parts, c), c from the moved points' hemisphere sum."""
+        phi_m = self._isotropic_turn(component, theta, phi)
+        if phi_m is not None:            # the same sum turned (_isotropic_turn)
+            return None, self._parts(component, theta, phi), self._blend_light(component, theta, phi_m)[2]
         side, _ = split_component(component)
         parts, total = [], 0.0
         for m, w, kind in self._neighbours(component, theta, phi):

@@ -68,6 +68,8 @@ import tempfile
 import numpy as np
 
 from ..export.radiance_tools import RadianceToolError, run_tool
+from ..storage.safe_write import write_text
+from .disk_square import disk_to_square, square_to_disk
 
 COMPONENT_FLAGS = {"Transmission Front": "-tf", "Reflection Front": "-rf",
                    "Transmission Back": "-tb", "Reflection Back": "-rb"}
@@ -79,7 +81,6 @@ DEFAULT_TOLERANCE = 0.02
 HEMISPHERICAL_SHARE = 0.25
 CULL_MAX = 99.0                   # rttree_reduce's culling percentile is searched in [0, CULL_MAX]
 CULL_BISECTIONS = 7
-_SC = 0.9999999999999             # disk2square.c's prophylactic factor
 _FTINY = 1e-6                     # Radiance's FTINY (common/fvect.h), in its rank-3 lookup
 _EDGE = 4e-6                      # grid positions this close to a cell edge count for both cells
 _FRONT_MAP = np.array([-1.0, 1.0, -1.0])
@@ -87,56 +88,6 @@ _FRONT_MAP = np.array([-1.0, 1.0, -1.0])
 
 class TensorTreeDataError(ValueError):
     """The measured data cannot be made into a tensor tree as asked."""
-
-
-# --- Radiance's Shirley-Chiu maps (src/common/disk2square.c), vectorised ----------------------------------
-def square_to_disk(sx, sy) -> tuple[np.ndarray, np.ndarray]:
-    """Point of the unit disk for (sx, sy) in [0, 1]^2 (Radiance's square2disk)."""
-    a = 2.0 * np.asarray(sx, dtype=float) - 1.0
-    b = 2.0 * np.asarray(sy, dtype=float) - 1.0
-    a, b = np.broadcast_arrays(a, b)
-    r = np.empty(a.shape)
-    phi = np.zeros(a.shape)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r12 = a > -b
-        m1 = r12 & (a > b)
-        m2 = r12 & ~(a > b)
-        m3 = ~r12 & (a < b)
-        m4 = ~r12 & ~(a < b)
-        r[m1] = a[m1]
-        phi[m1] = (math.pi / 4) * (b[m1] / a[m1])
-        r[m2] = b[m2]
-        phi[m2] = (math.pi / 4) * (2.0 - a[m2] / b[m2])
-        r[m3] = -a[m3]
-        phi[m3] = (math.pi / 4) * (4.0 + b[m3] / a[m3])
-        r[m4] = -b[m4]
-        nz = m4 & (b != 0.0)
-        phi[nz] = (math.pi / 4) * (6.0 - a[nz] / b[nz])
-    r = r * _SC
-    return r * np.cos(phi), r * np.sin(phi)
-
-
-def disk_to_square(dx, dy) -> tuple[np.ndarray, np.ndarray]:
-    """(sx, sy) in [0, 1]^2 of a point of the unit disk (Radiance's disk2square)."""
-    dx, dy = np.broadcast_arrays(np.asarray(dx, dtype=float), np.asarray(dy, dtype=float))
-    r = np.hypot(dx, dy)
-    phi = np.arctan2(dy, dx)
-    phi = np.where(phi < -math.pi / 4, phi + 2 * math.pi, phi)
-    a = np.empty(r.shape)
-    b = np.empty(r.shape)
-    m1 = phi < math.pi / 4
-    m2 = ~m1 & (phi < 3 * math.pi / 4)
-    m3 = ~m1 & ~m2 & (phi < 5 * math.pi / 4)
-    m4 = ~m1 & ~m2 & ~m3
-    a[m1] = r[m1]
-    b[m1] = phi[m1] * a[m1] / (math.pi / 4)
-    b[m2] = r[m2]
-    a[m2] = -(phi[m2] - math.pi / 2) * b[m2] / (math.pi / 4)
-    a[m3] = -r[m3]
-    b[m3] = (phi[m3] - math.pi) * a[m3] / (math.pi / 4)
-    b[m4] = -r[m4]
-    a[m4] = -(phi[m4] - 3 * math.pi / 2) * b[m4] / (math.pi / 4)
-    return a * (0.5 / _SC) + 0.5, b * (0.5 / _SC) + 0.5
 
 
 # --- frames ----------------------------------------------------------------------------------------------
@@ -293,7 +244,7 @@ def outgoing_cells(bsdf, component: str, cell: IncidentCell, depth: int, rank: i
         dz = z_sign * np.sqrt(np.clip(1.0 - dx * dx - dy * dy, 0.0, 1.0))
         v_rad = np.stack([dx, dy, dz], axis=-1).reshape(-1, 3)
         v_lit = lit_from_radiance(component, _spin_z(v_rad, -spin))
-        f = np.asarray(bsdf.brtf(component, cell.theta_in_deg, cell.phi_in_deg, v_lit), dtype=float)
+        f = np.asarray(bsdf.brtf(component, cell.theta_in_deg, cell.phi_in_deg, v_lit, lookup=True), dtype=float)
         f = np.where(np.isfinite(f), np.maximum(f, 0.0), 0.0)
         values[cx, cy] = f.reshape(len(cx), s * s).mean(axis=1)
     target = float(flux.sum())
@@ -529,7 +480,7 @@ def write_data_tensor_tree(bsdf, path, *, measured: dict | None = None, depth: i
         proc = run_tool("wrapBSDF", args, cwd=tmp)
     if "<WindowElement" not in proc.stdout:
         raise RadianceToolError(f"wrapBSDF wrote no BSDF XML: {proc.stderr.strip()}")
-    path.write_text(proc.stdout)
+    write_text(path, proc.stdout)
     return DataTensorTreeExport(path=path, rank=rank, depth=depth, tolerance=tolerance, components=summary,
                                 command=["wrapBSDF", *args], warnings=warnings)
 

@@ -148,7 +148,7 @@ def sensor_quadrature(basis: str, side: float, n_grid: int = 256, klems_sub: int
         idx, vecs, wts = patch_nodes(klems_sub)
         lam = patches()["projected_solid_angle"][idx]
         return vecs * np.array([1.0, 1.0, side]), wts * lam
-    from ..bsdf.tensor_tree import square_to_disk
+    from ..bsdf.disk_square import square_to_disk
     i, j = np.meshgrid(np.arange(n_grid), np.arange(n_grid), indexing="ij")
     dx, dy = square_to_disk((i.ravel() + 0.5) / n_grid, (j.ravel() + 0.5) / n_grid)
     dz = side * np.sqrt(np.clip(1.0 - dx * dx - dy * dy, 0.0, 1.0))

@@ -19,6 +19,7 @@ value at its projection onto the edge -- no extrapolation.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .checks import as_nonnegative_scalar, as_unit_vectors
 from .polygons import det3
@@ -84,12 +85,17 @@ def _locate(tri: HemisphereTriangulation, q: np.ndarray, tol: float) -> tuple[np
         a, b, c = abc[:, 0], abc[:, 1], abc[:, 2]
         s = np.stack([det3(qa, b, c), det3(a, qa, c), det3(a, b, qa)], axis=1)
         scale = corner_det[t]
-        k = np.argmin(s, axis=1)
-        smin = s[np.arange(len(t)), k]
-        if step >= 8:  # random among the edges the query is beyond: no cycles
-            beyond = s < -_INSIDE_REL_TOL * scale[:, None]
-            pick = rng.random(s.shape) * beyond
-            k = np.where(beyond.any(axis=1), np.argmax(pick, axis=1), k)
+        smin = np.min(s, axis=1)
+        beyond = s < -_INSIDE_REL_TOL * scale[:, None]
+        # an edge into another measured triangle before a boundary edge: beyond a boundary
+        # edge is outside only if no interior edge the query is beyond leads on (a hole's
+        # edge -- the retro shadow's -- is not the region's outer boundary)
+        onward = beyond & (tri.neighbors[t] >= 0)
+        choice = np.where(onward.any(axis=1, keepdims=True), onward, beyond)
+        k = np.argmin(np.where(choice, s, np.inf), axis=1)
+        if step >= 8:  # random among those edges: no cycles
+            pick = rng.random(s.shape) * choice
+            k = np.where(choice.any(axis=1), np.argmax(pick, axis=1), k)
         inside = smin >= -_INSIDE_REL_TOL * scale
         if np.any(inside):
             ii = active[inside]
@@ -125,4 +131,39 @@ def _locate(tri: HemisphereTriangulation, q: np.ndarray, tol: float) -> tuple[np
         if len(active):
             raise RuntimeError(f"point location did not converge for {len(active)} of {nq} queries "
                                f"within {max_steps} steps; the triangulation is not Delaunay")
+    lost = np.flatnonzero(found < 0)
+    for k0 in range(0, len(lost), 20000):              # (chunk, k, 3, 3) corners at a time
+        _search_near(tri, q, lost[k0:k0 + 20000], found, bary)
     return found, bary
+
+
+_NEAR_TRIANGLES = 24
+
+
+def _search_near(tri, q, lost, found, bary) -> None:
+    """Queries a walk left outside, tested against the triangles whose centroids are
+    nearest: the region is not convex where it has a hole (the retro shadow, a peak
+    block's gap), and a walk that meets a hole's edge with the query beyond it and no
+    interior edge onward stops although the query lies past the hole."""
+    tree = tri.derived.get("centroid_tree")
+    corners = tri.derived["corners"]
+    if tree is None:
+        c = corners.sum(axis=1)
+        tree = tri.derived["centroid_tree"] = cKDTree(c / np.linalg.norm(c, axis=1)[:, None])
+    k = min(_NEAR_TRIANGLES, len(corners))
+    _, cand = tree.query(q[lost], k=k)
+    cand = cand.reshape(len(lost), k)
+    abc = corners[cand]                                       # (L, k, 3, 3)
+    qa = np.broadcast_to(q[lost][:, None, :], (len(lost), k, 3))
+    a, b, c = abc[..., 0, :], abc[..., 1, :], abc[..., 2, :]
+    s = np.stack([det3(qa, b, c), det3(a, qa, c), det3(a, b, qa)], axis=-1)
+    ok = np.min(s, axis=-1) >= -_INSIDE_REL_TOL * tri.derived["corner_det"][cand]
+    hit = ok.any(axis=1)
+    if not np.any(hit):
+        return
+    j = np.argmax(ok, axis=1)[hit]
+    rows = np.flatnonzero(hit)
+    si = np.clip(s[rows, j], 0.0, None)
+    good = si.sum(axis=1) > 0
+    found[lost[rows[good]]] = cand[rows[good], j[good]]
+    bary[lost[rows[good]]] = si[good] / si[good].sum(axis=1, keepdims=True)
