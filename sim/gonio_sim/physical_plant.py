@@ -57,6 +57,7 @@ class PhysicalPlant(Plant):
         self.optics = Optics(sample, self.geometry, self.beam_nominal,
                              self.beam_current_a * self.beam_nominal.detector_solid_angle_sr)
         self._lamp_on = True                # a lamp failure puts it out (faults: lamp_failure)
+        self.lamp_supply = None             # the lab's supply (lamp_supply.py) once a lab switches it
         self._sample_optics = self.optics   # what the holder holds when the sample is in
         self._face_optics = {"front": self.optics}   # the sample by the face that meets the beam
         self.face = "front"
@@ -190,6 +191,8 @@ class PhysicalPlant(Plant):
         power = (1.0 + self.lamp.drift(t_us)) * self._level * (1.0 + self.lamp.flicker * z[zi])
         if not self._lamp_on:
             power = 0.0
+        elif self.lamp_supply is not None:   # off, striking or warming up
+            power *= self.lamp_supply.factor(t_us)
         beam_on = transmission * power
         optical = self.optics.current(steps) * beam_on if beam_on > 0.0 else 0.0
         i_det = optical + self.dark_a + self.pickup_a * math.sin(steps[3] * self._el_rad_per_step)

@@ -117,6 +117,8 @@ class Rig:
         self._held: collections.deque[tuple[int, int, int, bytes]] = collections.deque()
         self.corrupt_to_host = 0
         self.corrupt_from_host = 0
+        self.drop_to_host_per_mille = 0    # random losses at the adapter (faults drop_to_host_rate)
+        self.drop_rng = None
         self.operator = Operator(self)
         self.plant.attach(self)
         self.sil.set_inputs(**self.inputs)
@@ -144,6 +146,15 @@ class Rig:
     @property
     def now_us(self) -> int:
         return self.sil.now()
+
+    @property
+    def lab(self):
+        """The room around the rig: door, emergency stop, lamp relay, beacon and the host
+        computer's GPIO chip (gonio_sim.lab), made on first use."""
+        if getattr(self, "_lab", None) is None:
+            from .lab import Lab
+            self._lab = Lab(self)
+        return self._lab
 
     def add_listener(self, fn: Callable[[float, int, bytes], None]) -> None:
         """fn(timestamp_s, can_id, data) receives every frame the host side receives."""
@@ -237,6 +248,8 @@ class Rig:
             while self._held and self._held[0][0] <= now:
                 release, _, can_id, data = self._held.popleft()
                 frames.append((release, can_id, data))
+        if self.drop_to_host_per_mille:
+            frames = [fr for fr in frames if self.drop_rng.random() * 1000 >= self.drop_to_host_per_mille]
         for t_us, can_id, data in frames:
             if self.corrupt_to_host and data:
                 self.corrupt_to_host -= 1
