@@ -51,6 +51,13 @@ def write_export(fmt: str, out, *, model=None, run=None, **options) -> dict:
     if fmt in NEEDS_MODEL:
         if model is None:
             raise ValueError(f"format {fmt} is written from a fitted model: give model= (a fit.json)")
+        from .slab_klems import is_slab_fit_file, write_slab_klems_xml
+        if isinstance(model, (str, pathlib.Path)) and is_slab_fit_file(model):
+            if fmt != "klems-xml":
+                raise ValueError(f"{model} is a slab fit (gonio fit --model slab): it exports as klems-xml; "
+                                 f"format {fmt} is written from a two-stage fit.json")
+            res = write_slab_klems_xml(model, out, source=str(model))
+            return {"format": fmt, **res.to_dict()}
         two, source = _model(model)
     elif run is None:
         raise ValueError(f"format {fmt} is written from reduced data: give run= (a ReducedRun)")

@@ -16,6 +16,7 @@ from .pabopto import PabOptoError, Tabulated, load_pabopto
 from .plugin import PluginError, PluginSample, load_plugin
 from .polymer import Polymer
 from .simple import Clear, Empty, Lambert
+from .slab import Slab
 
 BUILTIN = {
     "empty": Empty,
@@ -26,10 +27,11 @@ BUILTIN = {
     "honeycomb": Honeycomb,
     "lamella": Lamella,
     "laminate": Laminate,
+    "slab": Slab,
 }
 
 __all__ = ["BUILTIN", "Band", "Delta", "Ring", "Sample", "get_sample", "PabOptoError", "PluginError",
-           "Aerogel", "Clear", "Empty", "Honeycomb", "Lamella", "Laminate", "Lambert", "Polymer", "PluginSample", "Tabulated"]
+           "Aerogel", "Clear", "Empty", "Honeycomb", "Lamella", "Laminate", "Lambert", "Polymer", "PluginSample", "Slab", "Tabulated"]
 
 
 def get_sample(spec=None, **params) -> Sample:
