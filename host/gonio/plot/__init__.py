@@ -9,6 +9,10 @@ from .residuals import residual_figure, save_residuals
 __all__ = ["mountain_figure", "save_mountain", "in_plane_figure", "save_in_plane", "parameters_figure",
            "save_parameters", "residual_figure", "save_residuals"]
 
+# the names save_all and save_measured give their files (fnmatch): what `gonio plot` will
+# not write over in its directory without --force
+WRITTEN_PATTERNS = ("mountain_*.png", "inplane_*.png", "parameters_*.png", "residuals_*.png")
+
 
 def save_all(directory, run, fit) -> list:
     """Every plot of a fitted run into `directory`: per incidence the mountain view of the

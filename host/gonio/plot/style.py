@@ -6,6 +6,8 @@ import pathlib
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from ..storage.safe_write import replaced_atomically
+
 DPI = 120
 
 
@@ -22,5 +24,6 @@ def save_png(fig: Figure, path) -> pathlib.Path:
     path = pathlib.Path(path)
     if path.suffix.lower() != ".png":
         raise ValueError(f"plots are written as PNG; {path} does not end in .png")
-    fig.savefig(path, dpi=DPI, format="png")
+    with replaced_atomically(path) as tmp:
+        fig.savefig(tmp, dpi=DPI, format="png")
     return path
