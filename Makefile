@@ -6,14 +6,14 @@ PY_SYS ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-APT_PACKAGES := clang libclang-rt-14-dev gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+APT_PACKAGES := clang libclang-rt-14-dev gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm chromium libusb-1.0-0
 # seconds of fuzzing: `make fuzz` runs long, `make test` runs the same fuzzer briefly
 FUZZ_SECONDS ?= 60
 FUZZ_SECONDS_TEST ?= 15
 # small threaded BLAS calls stall on a loaded 2-core machine (scipy Delaunay.transform: 8 s vs 16 ms)
 export OPENBLAS_NUM_THREADS := 1
 
-.PHONY: demo test venv sil firmware firmware-tests fuzz fuzz-short pytest deps bench bench-report docs check-docs clean
+.PHONY: demo test test-vcan venv sil firmware firmware-tests fuzz fuzz-short pytest deps bench bench-report docs check-docs clean
 
 # --- set-up -------------------------------------------------------------------------------
 deps:
@@ -22,6 +22,8 @@ deps:
 	ls /usr/lib/llvm-14/lib/clang/*/lib/linux/libclang_rt.fuzzer-x86_64.a >/dev/null 2>&1 || missing="$$missing libclang-rt-14-dev"; \
 	command -v arm-none-eabi-gcc >/dev/null || missing="$$missing gcc-arm-none-eabi libnewlib-arm-none-eabi"; \
 	command -v qemu-system-arm >/dev/null || missing="$$missing qemu-system-arm"; \
+	command -v chromium >/dev/null || missing="$$missing chromium"; \
+	ldconfig -p | grep -q 'libusb-1.0.so.0' || missing="$$missing libusb-1.0-0"; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:$$missing"; \
 	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
@@ -69,12 +71,21 @@ check-docs: venv
 test: deps venv check-docs firmware-tests sil firmware pytest fuzz-short
 	@echo "make test: all suites passed"
 
+# SocketCAN on a virtual interface: needs root and a kernel with the vcan module (not CI's,
+# whose kernel has no CAN sockets), so it is not part of `make test` (docs/hardware.md)
+test-vcan: venv
+	@modprobe vcan 2>/dev/null || true
+	@ip link show vcan0 >/dev/null 2>&1 || ip link add dev vcan0 type vcan || \
+	  { echo "make test-vcan: cannot create vcan0 (root and the vcan kernel module are needed)"; exit 1; }
+	ip link set up vcan0
+	$(PY) -m pytest -q -p no:cacheprovider tests_vcan
+
 # --- benchmarks --------------------------------------------------------------------------
 # `make bench` runs every study (python -m bench.<study> -> bench/results/<name>.json and .png), then
 # regenerates docs/benchmarks.md from the JSON files.  A study that fails does not stop the
 # others; make bench fails at the end naming it.  BENCH_QUICK=1 passes --quick to every
 # study (a smoke run: its figures are not the study's); BENCH_STUDIES picks a subset.
-BENCH_STUDIES ?= throughput registration speed_vs_error tau_coverage reduction_scaling sim_speed bsdf_chain incidence_choice
+BENCH_STUDIES ?= throughput registration speed_vs_error tau_coverage reduction_scaling sim_speed bsdf_chain incidence_choice slab_solver reliability raytrace
 BENCH_QUICK ?=
 BENCH_FLAGS := $(if $(filter-out 0 no false,$(BENCH_QUICK)),--quick)
 

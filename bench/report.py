@@ -28,6 +28,9 @@ STUDIES = [
     ("sim_speed", "sim_speed.py", 6, "Simulator speed: wall time per minute of rig time at 2000 samples/s"),
     ("bsdf_chain", "bsdf_chain.py", 7, "BSDF files from measured data against Radiance's chain: tau_dh and peaks"),
     ("incidence_choice", "incidence_choice.py", 8, "Incidences chosen adaptively: tau_dh between the measured incidences"),
+    ("slab_solver", "slab_solver.py", 9, "The slab solver against DISORT and adding-doubling: agreement and evaluation time"),
+    ("reliability", "reliability.py", 10, "Faults survived: what each costs in samples and in tau_dh"),
+    ("raytrace", "raytrace.py", 11, "Ray tracing: rays per second and time to a 1 % BRTF"),
 ]
 
 # Per study, the tables to show: (heading, where the rows are, columns).  "Where" is a key

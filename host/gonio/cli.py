@@ -10,6 +10,10 @@
     gonio fit      FILE --model cosgauss -o fit.json
     gonio export   FILE --format F -o OUT [--fit fit.json]
     gonio plot     FILE [--fit fit.json] -o DIR
+    gonio view     FILE... [--port 8765]          an interactive page of the measurements
+    gonio config check FILE                       validate a rig configuration (lab GPIO lines)
+    gonio lamp on|off|status --lab FILE           switch the lamp, watch its warm-up
+    gonio devices  [--socketcand HOST:PORT]       what can be reached, each with its --bus URI
 
 FILE is a reduced file, a raw file (reduced on the way) or pab-opto files from another
 goniophotometer.
@@ -20,8 +24,10 @@ $GONIO_BUS, else a config file, else the simulator (with a banner saying so).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -36,11 +42,56 @@ class UsageError(Exception):
     """Bad command-line input, found before anything moves."""
 
 
-def _floats(text: str, what: str) -> list[float]:
+# -- option types: a value that is not a number is refused as the command line is read,
+#    before anything moves (argparse names the option and exits 2) -------------------------
+
+def finite_float(text: str) -> float:
+    """A finite number: not empty, not nan, not inf."""
     try:
-        return [float(x) for x in text.split(",") if x.strip()]
-    except ValueError as e:
-        raise UsageError(f"{what} {text!r}: expected comma-separated numbers in degrees, e.g. 0,30,60") from e
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a finite number")
+    return value
+
+
+def degrees_list(text: str) -> tuple[float, ...]:
+    """Comma-separated finite angles in degrees, at least one (e.g. 0,30,60)."""
+    items = [x.strip() for x in text.split(",")]
+    try:
+        values = tuple(finite_float(x) for x in items)
+    except argparse.ArgumentTypeError:
+        values = ()
+    if not values or not all(items):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated numbers in degrees, e.g. 0,30,60")
+    return values
+
+
+def degrees_list_or_auto(text: str):
+    """degrees_list, or AUTO_THETA_IN (incidences chosen as the run goes)."""
+    return AUTO_THETA_IN if text.strip().lower() == AUTO_THETA_IN else degrees_list(text)
+
+
+def axis_numbers(text: str) -> list[int]:
+    """Comma-separated axis numbers 1..4."""
+    try:
+        axes = [int(x) for x in text.split(",")]
+    except ValueError:
+        axes = []
+    if not axes or any(n not in (1, 2, 3, 4) for n in axes):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected axis numbers 1..4, e.g. 1,2,3,4")
+    return axes
+
+
+def _output(args, path, inputs=(), patterns=None) -> Path:
+    """The command's output checked before its work (storage/safe_write.py): not one of its
+    inputs, not an existing file unless --force, in a writable directory."""
+    from .storage.safe_write import OutputError, check_output
+    try:
+        return check_output(path, force=args.force, inputs=inputs, patterns=patterns)
+    except OutputError as e:
+        raise UsageError(str(e)) from e
 
 
 def _emit(args, data: dict, text: str) -> None:
@@ -107,9 +158,7 @@ def cmd_home(args) -> int:
     console = _console(args)
     spec = _spec(args)
     _banner(console, spec)
-    wanted = [int(x) for x in args.axes.split(",")]
-    if any(n not in (1, 2, 3, 4) for n in wanted):
-        raise UsageError(f"--axes {args.axes}: expected axis numbers 1..4")
+    wanted = args.axes
     out = {}
     with Device(spec) as dev:
         axes = all_axes(dev)
@@ -125,8 +174,10 @@ def cmd_plan(args) -> int:
     from .driver.kinematics import eds_kinematics
     from .scan.plan import estimate_cost
     from .scan.strategy import first_plans, first_stage_plan
+    if args.output:
+        _output(args, args.output)
     strategy = _strategy(args.strategy, args)
-    thetas = _floats(args.theta_in, "--theta-in")
+    thetas = list(args.theta_in)
     kin = eds_kinematics()
     incidences = [(t, args.phi_in) for t in thetas]
     plans = first_plans(strategy, incidences)
@@ -159,12 +210,67 @@ DEFAULT_INCIDENCE_TOLERANCE = 0.01
 FACE_CHOICES = {"front": ("front",), "back": ("back",), "both": ("front", "back")}
 
 
+def _resume_measurement(args, console) -> int:
+    """gonio measure --resume RUN.h5: the run's options are the file's; only the bus is asked."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from .driver.device import Device
+    from .resume import ResumeError, resume
+    given = [o for o, v in (("--theta-in", args.theta_in), ("--strategy", args.strategy), ("--plan", args.plan),
+                            ("--sample", args.sample), ("-o/--output", args.output), ("--spacing", args.spacing),
+                            ("--phi-in", args.phi_in)) if v is not None]
+    if given:
+        raise UsageError(f"--resume continues the run in its file, with the file's options: {', '.join(given)} "
+                         f"cannot go with it")
+    path = Path(args.resume)
+    if not path.is_file():
+        raise UsageError(f"--resume {path}: no such file (the raw file of the interrupted run)")
+    with h5py_attrs(path) as attrs:
+        sample = str(attrs.get("sample_name", ""))
+    spec = _spec(args, {"sample": sample, "seed": args.seed})
+    _banner(console, spec)
+    with Device(spec) as dev:
+        with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("rig time ETA"),
+                      TimeRemainingColumn(), console=console, disable=args.json) as progress:
+            try:
+                result = resume(dev, path, progress, say=console.print)
+            except ResumeError as e:
+                raise UsageError(str(e)) from e
+    lost = result.lost_by_sweep
+    _emit(args, {"raw_file": result.raw_path, "rig_time_s": result.rig_time_s, "lost_samples": sum(lost.values()),
+                 "lost_by_sweep": lost, "resumed": True},
+          f"raw data in {result.raw_path} (resumed; {result.rig_time_s:.1f} s of rig time in this session)")
+    return 0
+
+
+def h5py_attrs(path):
+    """The root attributes of an HDF5 file, read and closed (a context manager)."""
+    import contextlib
+
+    import h5py
+
+    @contextlib.contextmanager
+    def opened():
+        try:
+            f = h5py.File(path, "r")
+        except OSError as e:
+            raise UsageError(f"{path} is not a readable HDF5 file: {e}") from e
+        with f:
+            yield dict(f.attrs)
+    return opened()
+
+
 def cmd_measure(args) -> int:
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from .driver.device import Device
     from .measure import MeasureOptions, Replay, measure
     console = _console(args)
+    if args.resume:
+        return _resume_measurement(args, console)
+    missing = [o for o, v in (("--sample", args.sample), ("-o/--output", args.output)) if not v]
+    if missing:
+        raise UsageError(f"give {' and '.join(missing)} (or --resume RUN.h5 to continue an interrupted run)")
     if args.plan:
         given = [o for o, v in (("--theta-in", args.theta_in), ("--strategy", args.strategy),
                                 ("--spacing", args.spacing), ("--phi-in", args.phi_in), ("--sides", args.sides),
@@ -178,16 +284,16 @@ def cmd_measure(args) -> int:
         args.phi_in = plan.incidences[0][1]
     elif args.theta_in is None:
         raise UsageError("give --theta-in (e.g. 0,30,60), or --plan plan.json to replay a saved plan")
-    elif args.theta_in.strip().lower() == AUTO_THETA_IN:
+    elif args.theta_in == AUTO_THETA_IN:
         from .scan.incidences import start_incidences
         if not 0.0 < args.theta_max < 90.0:
             raise UsageError(f"--theta-max {args.theta_max:g}: expected a theta_in in (0, 90) deg")
         thetas = start_incidences(args.theta_max)
         strategy = None
     else:
-        thetas = _floats(args.theta_in, "--theta-in")
+        thetas = list(args.theta_in)
         strategy = None
-    adaptive = args.theta_in is not None and args.theta_in.strip().lower() == AUTO_THETA_IN
+    adaptive = args.theta_in == AUTO_THETA_IN
     if not adaptive and args.incidence_tolerance is not None:
         raise UsageError("--incidence-tolerance is for --theta-in auto (incidences chosen as the run goes)")
     tolerance = DEFAULT_INCIDENCE_TOLERANCE if args.incidence_tolerance is None else args.incidence_tolerance
@@ -196,9 +302,7 @@ def cmd_measure(args) -> int:
     if adaptive and args.max_incidences < len(thetas):
         raise UsageError(f"--max-incidences {args.max_incidences}: at least the {len(thetas)} a run starts from")
     args.phi_in = 0.0 if args.phi_in is None else args.phi_in
-    out = Path(args.output)
-    if out.exists():
-        raise UsageError(f"{out} exists; choose another name (nothing measured is overwritten)")
+    out = _output(args, args.output, inputs=[args.plan])
     strategy = strategy or _strategy(args.strategy or DEFAULT_STRATEGY, args)
     spec = _spec(args, {"sample": args.sample, "seed": args.seed})
     if not spec.simulated and args.seed is not None:
@@ -212,10 +316,18 @@ def cmd_measure(args) -> int:
     if adaptive:
         opts = dataclasses.replace(opts, incidence_tolerance=tolerance, theta_max_deg=args.theta_max,
                                    max_incidences=args.max_incidences)
-    with Device(spec) as dev:
+    from .lab.commands import lab_of_run
+    with Device(spec) as dev, lab_of_run(args, dev, console.print):
         with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("rig time ETA"),
                       TimeRemainingColumn(), console=console, disable=args.json) as progress:
-            result = measure(dev, out, opts, strategy, progress, say=console.print)
+            args.measuring = out          # what a Ctrl-C says was saved (main)
+            live = None
+            if args.view:                 # the live page: told of every sweep and every warning
+                from .view.cli_view import start_live_view
+                live = start_live_view(out, args.view_port, console.print)
+            with (live.running() if live else contextlib.nullcontext()):
+                result = measure(dev, out, opts, strategy, live.progress(progress) if live else progress,
+                                 say=live.say(console.print) if live else console.print, overwrite=args.force)
     path, rig_s, lost = result.raw_path, result.rig_time_s, result.lost_by_sweep
     text = f"raw data in {path} ({rig_s:.1f} s of rig time)"
     if lost:
@@ -223,19 +335,24 @@ def cmd_measure(args) -> int:
                  f"({', '.join(f'{g} {n}' for g, n in list(lost.items())[:5])}{', ...' if len(lost) > 5 else ''})")
     _emit(args, {"raw_file": path, "rig_time_s": rig_s, "lost_samples": sum(lost.values()),
                  "lost_by_sweep": lost}, text)
+    if live:
+        live.serve_until_interrupted(console.print)
     return 0
 
 
 def _budgets(inc) -> dict:
     """tau_dh and rho_dh of an incidence with their sigmas and budgets (None for a side
     not measured): tau_dh, sigma, coverage, budget; rho_dh, rho_sigma, rho_coverage,
-    rho_budget."""
+    rho_budget; non_physical (either above 1 beyond its sigma) and the incidence's
+    warnings (reduce/result_checks.py)."""
+    from .reduce.result_checks import incidence_warnings, non_physical
     t, r = inc.tau, inc.rho
     return {"tau_dh": None if t is None else t.value, "sigma": None if t is None else t.sigma,
             "coverage": None if t is None else t.coverage, "budget": None if t is None else dataclasses.asdict(t),
             "rho_dh": None if r is None else r.value, "rho_sigma": None if r is None else r.sigma,
             "rho_coverage": None if r is None else r.coverage,
-            "rho_budget": None if r is None else dataclasses.asdict(r)}
+            "rho_budget": None if r is None else dataclasses.asdict(r),
+            "non_physical": non_physical(t) or non_physical(r), "warnings": incidence_warnings(inc)}
 
 
 def _budget_text(row: dict, coverage: bool = False) -> str:
@@ -250,6 +367,7 @@ def _budget_text(row: dict, coverage: bool = False) -> str:
 def cmd_reduce(args) -> int:
     from .reduce.lamp_stability import LampStability
     from .reduce.pipeline import reduce_run, reduction_warnings, write_reduction
+    _output(args, args.output, inputs=[args.raw, args.lamp_stability])
     stability = LampStability.load(args.lamp_stability) if args.lamp_stability else None
     run, cal = reduce_run(args.raw, stability)
     write_reduction(args.output, run, cal)
@@ -266,7 +384,9 @@ def cmd_reduce(args) -> int:
                     for p in reciprocity.get("pairs", []))
     warnings = reduction_warnings(run, cal)
     text += "".join(f"\nwarning: {w}" for w in warnings)
-    _emit(args, {"reduced_file": args.output, "incidences": rows, "warnings": warnings,
+    incomplete = run.metadata.get("incomplete", [])
+    _emit(args, {"reduced_file": args.output, "complete": not incomplete, "incomplete": incomplete,
+                 "incidences": rows, "warnings": warnings,
                  "calibration": cal.summary(), "reciprocity": reciprocity}, f"{text}\nreduced data in {args.output}")
     return 0
 
@@ -274,6 +394,8 @@ def cmd_reduce(args) -> int:
 def cmd_lamp_stability(args) -> int:
     from .reduce.lamp_stability_from_raw import from_raw_files
     console = _console(args)
+    if args.output:
+        _output(args, args.output, inputs=args.raw)
     with console.status("calibrating raw files") as status:
         done = []
         st, pairs, skipped = from_raw_files(args.raw, jobs=args.jobs,
@@ -282,7 +404,8 @@ def cmd_lamp_stability(args) -> int:
     for p, why in skipped.items():
         console.print(f"[yellow]left out {p}: {why}")
     if args.output:
-        Path(args.output).write_text(json.dumps(st.to_dict(), indent=1) + "\n")
+        from .storage.safe_write import write_text
+        write_text(args.output, json.dumps(st.to_dict(), indent=1) + "\n")
     spans = [q.span_s for q in pairs]
     text = (f"{st.runs} runs with two rasters (spans {min(spans):.0f}-{max(spans):.0f} s), "
             f"{st.runs_with_jump} saw the normalisation change:\n"
@@ -295,9 +418,10 @@ def cmd_lamp_stability(args) -> int:
 
 def cmd_integrate(args) -> int:
     from . import sphere
-    from .inputs import read_labelled_incidences
-    rows = []
-    for label, incs in read_labelled_incidences(args.files):
+    from .inputs import read_labelled
+    rows, warnings = [], []
+    for label, incs, incomplete in read_labelled(args.files):
+        warnings += [f"{label}: {w}" for w in incomplete]
         for inc in incs:
             if inc.tau is None and inc.rho is None:
                 inc = sphere.integrate_incidence(inc)
@@ -306,16 +430,37 @@ def cmd_integrate(args) -> int:
                                  f"that spans an area: there is no tau_dh or rho_dh to integrate")
             rows.append({"file": str(label), "theta_in_deg": inc.theta_in_deg, "phi_in_deg": inc.phi_in_deg}
                         | _budgets(inc) | {"face": inc.face})
+            warnings += [f"{label}: {w}" for w in rows[-1]["warnings"]]
     faces = {r["face"] for r in rows} != {"front"}   # with the back face, every row names its face
     text = "\n".join(f"{Path(r['file']).name}: {r['face'] + ' ' if faces else ''}theta_in {r['theta_in_deg']:5.1f} "
                       f"phi_in {r['phi_in_deg']:5.1f}: {_budget_text(r, coverage=True)}" for r in rows)
-    _emit(args, {"incidences": rows}, text)
+    text += "".join(f"\nwarning: {w}" for w in warnings)
+    _emit(args, {"incidences": rows, "warnings": warnings}, text)
+    return 0
+
+
+def _fit_slab(args, read_run) -> int:
+    """`gonio fit --model slab...`: one parameter set for all incidences (gonio.fit.slab_fit)."""
+    from .fit.slab_fit import fit_slab_run, summary_text
+    from .models.slab.parameterisation import parse_slab_model
+    if args.reflection_model:
+        raise UsageError("--reflection-model does not apply to the slab model: it covers both hemispheres")
+    parse_slab_model(args.model)          # a bad model string fails before the run is read
+    sf = fit_slab_run(read_run(args.files), args.model, face=args.face)
+    sf.write_json(args.output)
+    for u in sf.undetermined:
+        print(f"warning: {u['name']}: {u['reason']}", file=sys.stderr)
+    _emit(args, {"fit_file": args.output, **sf.to_dict()}, summary_text(sf, args.output))
     return 0
 
 
 def cmd_fit(args) -> int:
     from .fit.run_fit import fit_run
     from .inputs import read_run
+    _output(args, args.output, inputs=args.files)
+    from .fit.slab_fit import is_slab_model
+    if is_slab_model(args.model):
+        return _fit_slab(args, read_run)
     run = read_run(args.files)
     degree = args.degree if args.degree in ("auto", "pchip") else int(args.degree)
     rf = fit_run(run, args.model, reflection_model=args.reflection_model, degree=degree, face=args.face)
@@ -344,9 +489,11 @@ def cmd_export(args) -> int:
     if args.format in NEEDS_MODEL and model is None:
         raise UsageError(f"--format {args.format} is written from a fitted model: give --fit fit.json "
                          f"(make one with `gonio fit FILE --model cosgauss -o fit.json`)")
+    from .export.pabopto import WRITTEN_PATTERNS
+    _output(args, args.output, inputs=[*args.files, model],
+            patterns=WRITTEN_PATTERNS if args.format == "pabopto" else None)
     if args.format not in NEEDS_MODEL:
         run = read_run(args.files)
-    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     options = {}
     if args.theta_in is not None:
         if args.format != "directions":
@@ -371,9 +518,31 @@ def cmd_export(args) -> int:
     return 0
 
 
+def cmd_view(args) -> int:
+    from .view.cli_view import run_view
+    return run_view(args)
+
+
+def cmd_raytrace(args) -> int:
+    from .raytrace.run import OUTPUT_PATTERNS, run_command
+    _output(args, args.output, inputs=[args.profile], patterns=OUTPUT_PATTERNS)
+    if args.rays < 1:
+        raise UsageError(f"--rays {args.rays}: expected at least 1 ray per incidence")
+    if not 0 <= args.spread <= 10:
+        raise UsageError(f"--spread {args.spread:g}: expected 0..10 deg")
+    out = run_command(args)
+    lines = [f"theta_in {r['theta_in_deg']:g}: tau {r['tau']:.4f} +- {r['tau_sigma']:.4f}, rho {r['rho']:.4f}, "
+             f"absorbed {r['absorbed']:.4f} (1: {r['absorbed_1']:.4f}, 2: {r['absorbed_2']:.4f}, "
+             f"3+: {r['absorbed_3plus']:.4f})" for r in out["incidences"]]
+    _emit(args, out, "\n".join(lines + [f"wrote {out['summary']} and {len(out['files'])} pab-opto files"] +
+                               [f"warning: {w}" for w in out["warnings"]]))
+    return 0
+
+
 def cmd_plot(args) -> int:
     from .inputs import read_run
-    from .plot import save_all, save_measured
+    from .plot import WRITTEN_PATTERNS, save_all, save_measured
+    _output(args, args.output, inputs=[*args.files, args.fit], patterns=WRITTEN_PATTERNS)
     run = read_run(args.files)
     if args.fit:
         from .fit.run_fit import RunFit
@@ -400,57 +569,75 @@ def build_parser() -> argparse.ArgumentParser:
     p = common(sub.add_parser("status", help="what the controller reports"))
     p.set_defaults(fn=cmd_status)
     p = common(sub.add_parser("home", help="enable and home axes"))
-    p.add_argument("--axes", default="1,2,3,4")
+    p.add_argument("--axes", type=axis_numbers, default="1,2,3,4", help="axis numbers (default 1,2,3,4)")
     p.set_defaults(fn=cmd_home)
+
+    def forced(p):
+        p.add_argument("--force", action="store_true",
+                       help="replace an existing output (never one of the command's own inputs)")
 
     def scan_opts(p, replay=False):
         p.add_argument("--strategy", default=None if replay else DEFAULT_STRATEGY,
                        help=f"{DEFAULT_STRATEGY} (default: docs/measuring.md, which strategy for which material), "
                             f"refine, uniform or adaptive (the 1995 scheme)")
-        p.add_argument("--theta-in", required=not replay,
+        p.add_argument("--theta-in", required=not replay, type=degrees_list_or_auto if replay else degrees_list,
                        help="incidence angles in degrees, e.g. 0,30,60; for measure also auto (chosen as the run "
                             "goes: --incidence-tolerance, docs/measuring.md)")
-        p.add_argument("--phi-in", type=float, default=None if replay else 0.0,
+        p.add_argument("--phi-in", type=finite_float, default=None if replay else 0.0,
                        help="incidence azimuth in degrees (default 0)")
         p.add_argument("--rate", type=int, help="samples per second (default: the strategy's own)")
-        p.add_argument("--spacing", type=float, help="sweep spacing in degrees (uniform)")
+        p.add_argument("--spacing", type=finite_float, help="sweep spacing in degrees (uniform)")
         p.add_argument("--sides", choices=("transmission", "reflection", "both"), default=None,
                        help="the hemispheres scanned: transmission (default), reflection or both "
                             "(docs/measuring.md)")
-        p.add_argument("--retro-exclusion-deg", type=float, default=None,
+        p.add_argument("--retro-exclusion-deg", type=finite_float, default=None,
                        help="radius about the lamp direction x_in that the detector shadows, left out of the "
                             "reflection scan and integrated as a hole (default 2.5; docs/measuring.md)")
 
     p = common(sub.add_parser("plan", help="print and cost a plan without a rig"), bus=False)
     scan_opts(p)
     p.add_argument("-o", "--output", help="save the plan as JSON")
+    forced(p)
     p.set_defaults(fn=cmd_plan)
     p = common(sub.add_parser("measure", help="measure a sample"))
     scan_opts(p, replay=True)
     p.add_argument("--plan", metavar="PLAN.json",
                    help="replay a saved plan (gonio plan -o) instead of --strategy/--theta-in/--phi-in/--spacing")
-    p.add_argument("--sample", required=True, help="sample name (with --bus sim: the simulated sample)")
+    p.add_argument("--sample", help="sample name (with --bus sim: the simulated sample); required unless --resume")
     p.add_argument("--seed", type=int, help="simulator seed (with --bus sim)")
     p.add_argument("--notes", help="operator notes stored in the file")
     p.add_argument("--no-peak-block", action="store_true",
                    help="do not re-measure a delta-like peak as one block in one lamp state (docs/measuring.md)")
+    p.add_argument("--lab", help="rig configuration file (GPIO lamp, interlock, emergency stop; default "
+                                 "$GONIO_LAB): the lamp must have settled and the interlocks are watched")
+    p.add_argument("--lamp-unsettled-ok", action="store_true",
+                   help="with --lab: measure even if the lamp has not settled")
     p.add_argument("--faces", choices=list(FACE_CHOICES), default="front",
                    help="the sample's faces to measure: front (default), back, or both (every incidence on the "
                         "front, then the operator turns the sample over, then on the back; docs/measuring.md)")
-    p.add_argument("--incidence-tolerance", type=float, default=None,
+    p.add_argument("--incidence-tolerance", type=finite_float, default=None,
                    help="with --theta-in auto: add incidences until the interpolation of tau_dh between them is "
                         f"uncertain by less than this (relative; default {DEFAULT_INCIDENCE_TOLERANCE:g})")
-    p.add_argument("--theta-max", type=float, default=80.0,
+    p.add_argument("--theta-max", type=finite_float, default=80.0,
                    help="with --theta-in auto: the largest theta_in the interpolation must cover (default 80)")
     p.add_argument("--max-incidences", type=int, default=12,
                    help="with --theta-in auto: stop at this many incidences per face (default 12)")
-    p.add_argument("-o", "--output", required=True, help="raw HDF5 file to write")
+    p.add_argument("-o", "--output", help="raw HDF5 file to write; required unless --resume")
+    p.add_argument("--resume", metavar="RUN.h5",
+                   help="continue an interrupted run in its own raw file, from its last complete sweep, after "
+                        "homing again (docs/reliability.md); the run's options are the file's")
+    p.add_argument("--view", action="store_true",
+                   help="serve a live page of the run (sweep by sweep) at 127.0.0.1; it stays up after the run "
+                        "until Ctrl-C")
+    p.add_argument("--view-port", type=int, default=8765, help="port of the live page (default 8765; 0: any free)")
+    forced(p)
     p.set_defaults(fn=cmd_measure)
     p = common(sub.add_parser("reduce", help="raw file to BRTF with sigmas, tau_dh and rho_dh"), bus=False)
     p.add_argument("raw")
     p.add_argument("-o", "--output", required=True)
     p.add_argument("--lamp-stability", metavar="FILE",
                    help="the rig's lamp constants (gonio lamp-stability); default the simulated rig's")
+    forced(p)
     p.set_defaults(fn=cmd_reduce)
     p = common(sub.add_parser("lamp-stability", help="the rig's arc-jump rate and normalisation change per "
                                                      "jump, from its raw files' opening and closing rasters"),
@@ -458,13 +645,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("raw", nargs="+", help="raw files, each with an opening and a closing reference raster")
     p.add_argument("-o", "--output", help="JSON file for gonio reduce --lamp-stability")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    forced(p)
     p.set_defaults(fn=cmd_lamp_stability)
     p = common(sub.add_parser("integrate", help="tau_dh and rho_dh +- sigma of reduced or pab-opto files"), bus=False)
     p.add_argument("files", nargs="+")
     p.set_defaults(fn=cmd_integrate)
     p = common(sub.add_parser("fit", help="fit a model per incidence and against theta_in (two-stage)"), bus=False)
     p.add_argument("files", nargs="+", help="reduced file, raw file, or pab-opto files")
-    p.add_argument("--model", default="cosgauss", help="cosgauss, trans, lambert, ... (gonio.models)")
+    p.add_argument("--model", default="cosgauss", help="cosgauss, trans, lambert, ... (gonio.models); "
+                   "slab[:PHASE,KEY=VALUE...] fits the multiple-scattering slab to all incidences at once "
+                   "(docs/models.md)")
     p.add_argument("--reflection-model", help="a model for the reflection hemisphere too")
     p.add_argument("--degree", choices=("auto", "1", "3", "pchip"), default="auto",
                    help="stage 2: each parameter linear or cubic in 1 - cos(theta_in), or pchip: piecewise cubic "
@@ -475,6 +665,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the face whose incidences the model describes (default front; a run of both faces "
                         "has a model per face)")
     p.add_argument("-o", "--output", required=True, help="fit.json to write")
+    forced(p)
     p.set_defaults(fn=cmd_fit)
     p = common(sub.add_parser("export", help="files that Radiance and WINDOW read"), bus=False)
     p.add_argument("files", nargs="*", help="reduced file (for klems-data, ttree-data, pabopto, csv)")
@@ -483,31 +674,84 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fit", help="fit.json (for radiance-cal, klems-xml, tensor-tree, directions)")
     p.add_argument("--assume-symmetric", action="store_true",
                    help="klems-data without back-face data: take the back face for the front (Reflection Back)")
-    p.add_argument("--theta-in", type=float, help="incidence for `directions` (default 0)")
-    p.add_argument("--tolerance", type=float,
+    p.add_argument("--theta-in", type=finite_float, help="incidence for `directions` (default 0)")
+    p.add_argument("--tolerance", type=finite_float,
                    help="directions, tensor-tree: interpolation error allowed, a fraction of the maximum (default 0.02); "
                         "ttree-data: the share of any incidence's flux the tree's reduction may move (default 0.02)")
     p.add_argument("--depth", type=int,
                    help="ttree-data: log2 of the tree's finest grid (default 6 for rank 3, 5 for rank 4)")
     p.add_argument("-o", "--output", required=True)
+    forced(p)
     p.set_defaults(fn=cmd_export)
     p = common(sub.add_parser("plot", help="mountain views, in-plane cuts, parameters, residuals (PNG)"), bus=False)
     p.add_argument("files", nargs="+")
     p.add_argument("--fit", help="fit.json to draw with the data")
     p.add_argument("-o", "--output", required=True, help="directory for the PNG files")
+    forced(p)
     p.set_defaults(fn=cmd_plot)
+    p = common(sub.add_parser("raytrace", help="trace a translation-invariant profile (JSON): BRTF as pab-opto "
+                                               "files and a summary (docs/models.md)"), bus=False)
+    p.add_argument("profile", help="profile JSON (period_mm) or honeycomb cell JSON (depth_mm): docs/models.md, "
+                                   "Ray-traced profiles")
+    p.add_argument("--theta-in", type=degrees_list, default=(0.0, 30.0, 60.0), help="incidences (default 0,30,60)")
+    p.add_argument("--phi-in", type=finite_float, default=90.0,
+                   help="phi_in of every incidence (default 90: in the profile plane, lit from above)")
+    p.add_argument("--rays", type=int, default=200000, help="rays per incidence (default 200000)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--bin-step", type=finite_float, default=2.0, help="theta_out ring width of the bins, deg (default 2)")
+    p.add_argument("--spread", type=finite_float, default=0.0,
+                   help="blur of the exit directions, deg (one sigma; beam divergence and surface waviness; default 0)")
+    p.add_argument("-o", "--output", required=True, help="directory for the pab-opto files and raytrace_summary.json")
+    forced(p)
+    p.set_defaults(fn=cmd_raytrace)
+    p = common(sub.add_parser("view", help="an interactive page of the measurements (local web server)"), bus=False)
+    p.add_argument("files", nargs="+")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=8765, help="port (default 8765; 0: any free port)")
+    p.add_argument("--open", action="store_true", help="open the page in the default browser")
+    p.add_argument("--fit", help="fit.json (gonio fit) of the first file: the model and its residuals on the page")
+    p.set_defaults(fn=cmd_view)
+    from .lab.commands import add_commands as add_lab_commands   # config, lamp, devices
+    add_lab_commands(sub, common, _emit, _spec, _console)
     return ap
+
+
+def _saved_when_interrupted(args) -> str:
+    """What a Ctrl-C leaves: the raw file of a run so far, or the outputs as they were
+    (every file is written whole or not at all: storage/safe_write.py)."""
+    raw = getattr(args, "measuring", None)
+    if raw is not None and Path(raw).exists():
+        from .storage.raw import RawRun
+        try:
+            with RawRun(raw) as run:
+                n = sum(len(run.sweeps(g)) for g in ("dark", "reference", "calibration", *run.incidences()))
+                k = sum(1 for g in run.incidences() if run.sweeps(g))
+        except (OSError, ValueError):
+            return f"the raw file {raw} keeps what was measured before"
+        return (f"{raw} keeps the {n} sweeps measured so far ({k} incidence{'' if k == 1 else 's'}); "
+                f"its plan_status says the run did not finish")
+    output = getattr(args, "output", None)
+    if not output:
+        return "nothing was written"
+    if Path(output).is_dir():
+        return f"the files already in {output} are whole; the rest were not written"
+    return f"{output} was not written (an existing file is as it was)"
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from .driver.bus_uri import BusUriError
     from .driver.device import DeviceError
-    try:
-        return args.fn(args)
-    except (UsageError, BusUriError, DeviceError, ValueError, FileExistsError, FileNotFoundError, OSError) as e:
-        print(f"gonio {args.command}: error: {e}", file=sys.stderr)
-        return 2
+    from .log_floods import library_logs_summarised
+    with library_logs_summarised():
+        try:
+            return args.fn(args)
+        except KeyboardInterrupt:
+            print(f"gonio {args.command}: interrupted; {_saved_when_interrupted(args)}", file=sys.stderr)
+            return 130
+        except (UsageError, BusUriError, DeviceError, ValueError, FileExistsError, FileNotFoundError, OSError) as e:
+            print(f"gonio {args.command}: error: {e}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":

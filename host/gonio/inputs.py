@@ -22,26 +22,35 @@ def _read_one(path, kind: str) -> ReducedRun:
     return reduce_run(path)[0]
 
 
-def read_labelled_incidences(paths) -> list[tuple[str, list[IncidenceBRTF]]]:
-    """(label, incidences) per input: a reduced or raw file labelled by its path as given,
-    with all its incidences; the pab-opto files, read together, one entry per incidence
-    labelled by the names of the files that made it.  A malformed pab-opto file raises
-    PabOptoFormatError naming the file and the line."""
-    out, text_files = [], []
-    for path in paths:
-        kind = file_kind(path)
-        if kind == TEXT:
-            text_files.append(path)
-        else:
-            out.append((str(path), _read_one(path, kind).incidences))
+def read_labelled(paths) -> list[tuple[str, list[IncidenceBRTF], list[str]]]:
+    """(label, incidences, incomplete) per input: a reduced or raw file labelled by its
+    path as given, with all its incidences and what its run left unmeasured (the
+    reduction's "incomplete": [] for a finished run); the pab-opto files, read together,
+    one entry per incidence labelled by the names of the files that made it.  A malformed
+    pab-opto file raises PabOptoFormatError naming the file and the line."""
+    # every file's kind, and the text files read, before any HDF5 file is reduced: a bad
+    # file is named at once, not after the good ones' work
+    kinds = [file_kind(path) for path in paths]
+    text_files = [path for path, kind in zip(paths, kinds) if kind == TEXT]
+    foreign = []
     if text_files:
         from .export.pabopto import files_by_incidence, read_pabopto
         run = read_pabopto(text_files)
         files_of = files_by_incidence(text_files)
         for inc in run.incidences:
             names = files_of[(inc.face, inc.theta_in_deg, inc.phi_in_deg)]
-            out.append((", ".join(p.name for p in names), [inc]))
-    return out
+            foreign.append((", ".join(p.name for p in names), [inc], []))
+    out = []
+    for path, kind in zip(paths, kinds):
+        if kind != TEXT:
+            run = _read_one(path, kind)
+            out.append((str(path), run.incidences, list(run.metadata.get("incomplete", []))))
+    return out + foreign
+
+
+def read_labelled_incidences(paths) -> list[tuple[str, list[IncidenceBRTF]]]:
+    """(label, incidences) per input, as read_labelled reads them."""
+    return [(label, incs) for label, incs, _ in read_labelled(paths)]
 
 
 def read_run(paths) -> ReducedRun:

@@ -23,6 +23,7 @@ reduction of the finished file will.
 """
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import json
@@ -36,6 +37,7 @@ from .driver.device import Device, DeviceError
 from .driver.operator import Operator
 from .brtf import FACES
 from .execute import ExecutedSweep, Executor
+from .execute.recovery import with_recovery
 from .geometry import axes_for_incidence
 from .od_names import ADC_FULL_SCALE, EMCY_ERROR_RESET, GAIN_SETTLING_TIME, GAIN_TIME_CONSTANT, GAIN_TRANSIMPEDANCE
 from .reduce.dark import Dark, dark_from_sweeps
@@ -52,6 +54,10 @@ from .scan.retro_shadow import specular_clear
 from .scan.strategy import (Incidence, Look, Strategy, first_stage_plan, retro_exclusion_of, scanned_sides,
                             side_look)
 from .storage.raw import RawRun, RawWriter
+
+
+# plan_status of a run that stopped before its end (storage/raw.py): gonio measure --resume continues it
+INTERRUPTED = "interrupted"
 
 
 @dataclasses.dataclass
@@ -144,7 +150,9 @@ def run_metadata(dev: Device, options: MeasureOptions, strategy: Strategy) -> di
                                    # the hemispheres scanned and the shadow about the lamp
                                    # left out of them: the reduction reads both
                                    "sides": list(scanned_sides(strategy)),
-                                   "retro_exclusion_deg": retro_exclusion_of(strategy)}
+                                   "retro_exclusion_deg": retro_exclusion_of(strategy),
+                                   # the options whole, so that gonio measure --resume continues the same run
+                                   "measure_options": dataclasses.asdict(options)}
     if isinstance(strategy, Replay):
         meta["replayed_plan"] = strategy.source
     return meta
@@ -328,7 +336,9 @@ class Measurement:
     whatever happened."""
 
     def __init__(self, dev: Device, out_path, options: MeasureOptions, strategy: Strategy, progress=None,
-                 say=print, operator: Operator | None = None):
+                 say=print, operator: Operator | None = None, overwrite: bool = False,
+                 writer: RawWriter | None = None):
+        """writer: the raw file of an interrupted run, reopened (resume.py), else a new one."""
         self.dev, self.strategy, self.say = dev, strategy, say
         self.options = checked_options(dev, options, strategy, say)
         self.operator = operator or Operator(dev, say)
@@ -340,7 +350,7 @@ class Measurement:
         self.electronics = Electronics.from_metadata(meta["electronics"])
         self.scales = {n: float(s) for n, s in dev.scales.items()}
         self.raw_path = str(out_path)
-        self.writer = RawWriter(out_path, meta)
+        self.writer = writer or RawWriter(out_path, meta, overwrite=overwrite)   # overwrite: gonio measure --force
         try:
             # the plan as known now, so that an interrupted run has it; replaced by the plan
             # as executed at the end (plan_status says which the file holds)
@@ -373,8 +383,11 @@ class Measurement:
         with self.dev.listener.cond:
             first_emcy = len(self.dev.listener.emergencies)
         for n, a in self.ex.axes.items():
-            a.enable()
-            self.say(f"axis {n} ({a.name}) homed at {a.to_degrees(a.home()):.4f} deg")
+            def fault(e, attempt, n=n):
+                self.writer.add_event({"homing": n, "transient": str(e), "attempt": attempt,
+                                       "rig_time_s": self.dev.rig_time_s()})
+            pos = with_recovery(self.dev, self.ex.axes, lambda a=a: (a.enable(), a.home())[1], fault)
+            self.say(f"axis {n} ({a.name}) homed at {a.to_degrees(pos):.4f} deg")
             first_emcy = note_emergencies(self.dev, self.writer, first_emcy, f"enabling and homing axis {n}",
                                           self.say)
 
@@ -437,10 +450,15 @@ class Measurement:
         sweep from now on records it (storage/raw.py)."""
         self.face = self.writer.face = face
 
-    def incidence(self, k: int) -> list[ExecutedSweep]:
+    def incidence(self, k: int, stored: list | None = None) -> list[ExecutedSweep]:
         """Incidence k of options.theta_in_deg: the sample turned, the strategy's plans
         run, each after a quick look at what the ones before it measured, then the peak
-        block (options.peak_block).  Needs the reference; returns the incidence's sweeps."""
+        block (options.peak_block).  Needs the reference; returns the incidence's sweeps.
+        stored: the sweeps an interrupted run measured of it (resume.py), in their order;
+        the strategy's plans are asked for as before and their first sweeps taken from
+        these instead of measured again (a strategy plans from what was measured, so it
+        plans the same sweeps).  The group's `complete` attribute says it is done."""
+        stored = list(stored or [])
         o = self.options
         face, theta = run_incidences(o)[k]
         if self.face != face:
@@ -457,15 +475,21 @@ class Measurement:
         gen = self.strategy.plans(inc)
         plan = next(gen)
         while plan is not None:
-            measured.add(self.ex.run(plan, group_of=lambda s, g=measured.group: g))
+            reused, stored = stored[:len(plan.sweeps)], stored[len(plan.sweeps):]
+            measured.add(reused)
+            if len(reused) < len(plan.sweeps):
+                rest = dataclasses.replace(plan, sweeps=plan.sweeps[len(reused):])
+                measured.add(self.ex.run(rest, group_of=lambda s, g=measured.group: g))
             try:
                 plan = gen.send(measured.look())
             except StopIteration:
                 plan = None
+        measured.add(stored)    # an interrupted peak block's sweeps: ordinary data, the block is measured again
         if o.peak_block:
             self._peak_block(inc, measured)
         if o.incidence_tolerance is not None:
             self.looks[k] = measured.look()
+        self.writer.set_attrs(measured.group, complete=1)
         return measured.sweeps
 
     def quick_hemispherical(self, k: int) -> tuple[list[float], list[float]]:
@@ -521,6 +545,38 @@ class Measurement:
         self.writer.set_attrs(None, theta_in_deg=self.options.theta_in_deg,
                               incidence_faces=[face for face, _ in run_incidences(self.options)])
         return nxt
+
+    def incidences_from(self, k: int) -> None:
+        """Incidences k, k+1, ... of the run, the sample turned over between the faces;
+        with adaptive incidences the list grows as the first face's last one is done."""
+        while k < len(run_incidences(self.options)):
+            face, _ = run_incidences(self.options)[k]
+            if face != self.face:
+                self.turn_sample()
+            self.incidence(k)
+            if face == self.options.faces[0] and k == len(self.options.theta_in_deg) - 1:
+                self.next_incidence()
+            k += 1
+
+    @contextlib.contextmanager
+    def stops_told(self):
+        """A run that cannot go on (a DeviceError, a Ctrl-C) leaves its raw file saying so:
+        an event with the cause, plan_status "interrupted"; the error's message then says
+        what was kept and how to go on (gonio measure --resume)."""
+        try:
+            yield
+        except (DeviceError, KeyboardInterrupt) as e:
+            cause = str(e) if isinstance(e, DeviceError) else "interrupted by the operator (Ctrl-C)"
+            kept = self.writer.sweep_count() if self.writer.f else 0
+            try:
+                self.writer.add_event({"stopped": cause, "rig_time_s": self.dev.rig_time_s(), "sweeps_kept": kept})
+                self.writer.set_attrs(None, plan_status=INTERRUPTED)
+            except Exception:   # a file that cannot be written to any more must not hide the cause
+                pass
+            if isinstance(e, DeviceError):
+                e.args = (f"{cause}\nthe run stopped; its {kept} complete sweeps are kept in {self.raw_path}: "
+                          f"continue it with gonio measure --resume {self.raw_path}",)
+            raise
 
     def closing_reference(self) -> None:
         """The holder emptied again and the opening raster's beam rastered once more at
@@ -633,22 +689,16 @@ class Measurement:
 
 
 def measure(dev: Device, out_path, options: MeasureOptions, strategy: Strategy, progress=None, say=print,
-            operator: Operator | None = None) -> MeasureResult:
-    """Runs a whole measurement on a connected device: its steps, in order."""
-    with Measurement(dev, out_path, options, strategy, progress, say, operator) as m:
-        m.home_axes()
-        m.dark()
-        m.reference()
-        m.insert_sample()
-        k = 0
-        while k < len(run_incidences(m.options)):    # adaptive incidences lengthen the list as it runs
-            face, _ = run_incidences(m.options)[k]
-            if face != m.face:
-                m.turn_sample()
-            m.incidence(k)
-            if face == m.options.faces[0] and k == len(m.options.theta_in_deg) - 1:
-                m.next_incidence()
-            k += 1
-        if m.options.closing_reference:
-            m.closing_reference()
-        return m.finish()
+            operator: Operator | None = None, overwrite: bool = False) -> MeasureResult:
+    """Runs a whole measurement on a connected device: its steps, in order.  An existing
+    file at out_path is replaced only with overwrite (storage/raw.py RawWriter)."""
+    with Measurement(dev, out_path, options, strategy, progress, say, operator, overwrite) as m:
+        with m.stops_told():
+            m.home_axes()
+            m.dark()
+            m.reference()
+            m.insert_sample()
+            m.incidences_from(0)
+            if m.options.closing_reference:
+                m.closing_reference()
+            return m.finish()

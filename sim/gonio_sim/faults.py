@@ -8,6 +8,9 @@ Kinds (parameters):
   error_frames (count)      the device's next `count` transmissions are destroyed and repeated;
                             enough of them drive its controller error passive, then bus-off
   bus_off                   the device's CAN controller goes bus-off now (it recovers by itself)
+  drop_to_host_rate (per_mille, seed)
+                            from now on each device frame is lost on its way to the host with
+                            probability per_mille / 1000, drawn from `seed` (0 ends it)
   delay_host (us)           host frames wait `us` microseconds before they compete for the bus
   delay_to_host (us)        device frames reach the host `us` microseconds after they left the bus
                             (a slow adapter or gateway; in order; 0 ends it, the queue drains)
@@ -24,10 +27,11 @@ Kinds (parameters):
 from __future__ import annotations
 
 import dataclasses
+import random
 
 from . import sil as _sil
 
-KINDS = ("drop_to_host", "drop_from_host", "error_frames", "bus_off", "delay_host", "delay_to_host",
+KINDS = ("drop_to_host", "drop_to_host_rate", "drop_from_host", "error_frames", "bus_off", "delay_host", "delay_to_host",
          "corrupt_to_host", "corrupt_from_host", "node_reset", "stall", "interlock", "lamp_ready", "lamp_failure",
          "lamp_restore")
 
@@ -46,13 +50,14 @@ class Fault:
 def make_fault(kind: str, at_us: int, params: dict) -> Fault:
     if kind not in KINDS:
         raise ValueError(f"unknown fault {kind!r}; expected one of {', '.join(KINDS)}")
-    needed = {"drop_to_host": {"count"}, "drop_from_host": {"count"}, "error_frames": {"count"},
+    needed = {"drop_to_host": {"count"}, "drop_to_host_rate": {"per_mille", "seed"}, "drop_from_host": {"count"},
+              "error_frames": {"count"},
               "delay_host": {"us"}, "delay_to_host": {"us"}, "corrupt_to_host": {"count"},
               "corrupt_from_host": {"count"}, "stall": {"axis", "on"}, "interlock": {"closed"}, "lamp_ready": {"ready"}}
     want = needed.get(kind, set())
     if set(params) != want:
         raise ValueError(f"fault {kind!r} takes parameters {sorted(want) or 'none'}, got {sorted(params)}")
-    for k in ("count", "us"):
+    for k in ("count", "us", "per_mille", "seed"):
         if k in params and (not isinstance(params[k], int) or isinstance(params[k], bool) or params[k] < 0):
             raise ValueError(f"fault {kind!r}: {k}={params[k]!r} is not a whole number >= 0")
     if kind == "stall" and not 1 <= int(params["axis"]) <= 4:
@@ -88,6 +93,9 @@ def apply(rig, f: Fault) -> None:
     s, p = rig.sil, f.params
     if f.kind == "drop_to_host":
         s.bus_fault(_sil.FAULT_DROP_TO_HOST, int(p["count"]))
+    elif f.kind == "drop_to_host_rate":
+        rig.drop_to_host_per_mille = int(p["per_mille"])
+        rig.drop_rng = random.Random(int(p["seed"]))
     elif f.kind == "drop_from_host":
         s.bus_fault(_sil.FAULT_DROP_FROM_HOST, int(p["count"]))
     elif f.kind == "error_frames":

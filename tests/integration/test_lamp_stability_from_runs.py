@@ -65,7 +65,7 @@ def test_the_jump_rate_and_change_come_from_the_runs_whose_rasters_disagree(tmp_
     with h5py.File(hardware, "a") as f:
         f.attrs["rig"] = "hardware"
     for extra, warned in (([], True), (["--lamp-stability", str(out)], False)):
-        r = gonio("reduce", str(hardware), "-o", str(tmp_path / "hardware-reduced.h5"), *extra, "--json")
+        r = gonio("reduce", str(hardware), "-o", str(tmp_path / "hardware-reduced.h5"), *extra, "--json", "--force")
         assert r.returncode == 0, r.stdout + r.stderr
         w = [x for x in json.loads(r.stdout)["warnings"] if "lamp constants" in x]
         assert (len(w) == 1 and "simulated rig's lamp constants" in w[0] and "gonio lamp-stability" in w[0]) == warned, w

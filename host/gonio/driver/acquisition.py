@@ -12,13 +12,17 @@ import dataclasses
 
 from ..od_names import (ACQUISITION_CONVERSION_PERIOD, ACQUISITION_SAMPLE_RATE, AXIS_POSITION_ACTUAL_VALUE, GAIN_MANUAL_STAGE,
                         GAIN_MODE, INPUTS_INTERLOCK_CLOSED, SHUTTER_COMMAND, SWEEP_AXIS, SWEEP_CONTROL, SWEEP_COUNTER,
-                        SWEEP_END_POSITION, SWEEP_START_POSITION, SWEEP_VELOCITY)
+                        SWEEP_END_POSITION, SWEEP_SAMPLES, SWEEP_START_POSITION, SWEEP_STATE, SWEEP_VELOCITY)
 from ..stream import DecodedStream, decode
-from .device import Device, DeviceError, Emergency
+from .device import Device, DeviceError, Emergency, ReportLost, TransientDeviceError
 
 SWEEP_DONE, SWEEP_ABORTED = 5, 6
 BUS_BITRATE = 1_000_000
 BUS_SHARE = 0.9  # of the bus the stream may take; the rest is for SDO, heartbeats, EMCY
+# The sweep's end (TPDO 4) is one frame, which a burst of lost frames may take: once the
+# rig time (of the frames that do arrive, heartbeats among them) is this far past the
+# sweep's nominal end, the host asks the controller by SDO instead of waiting on
+SWEEP_END_MARGIN_S = 5.0
 
 
 def worst_case_frame_bits(dlc: int) -> int:
@@ -80,6 +84,16 @@ def set_shutter(device: Device, open_: bool) -> None:
     device.write(*SHUTTER_COMMAND, 1 if open_ else 0)
 
 
+def sweep_state_by_sdo(device: Device, want: int) -> tuple[int, int, int]:
+    """(state, counter, samples kept) of sweep `want` read over SDO, when its end report
+    did not come; TransientDeviceError when the controller is not at that sweep's end."""
+    counter, state = device.read(*SWEEP_COUNTER), device.read(*SWEEP_STATE)
+    if counter != want or state not in (SWEEP_DONE, SWEEP_ABORTED):
+        raise TransientDeviceError(f"sweep {want}'s end was not reported and the controller shows sweep {counter} "
+                                   f"in state {state}")
+    return state, counter, device.read(*SWEEP_SAMPLES)
+
+
 def run_sweep(device: Device, axis: int, start: int, end: int, velocity: int, rate_hz: int,
               timeout_s: float | None = None) -> SweepResult:
     """One sweep of `axis` from `start` to `end` increments at `velocity` increments/s."""
@@ -99,16 +113,25 @@ def run_sweep(device: Device, axis: int, start: int, end: int, velocity: int, ra
     t0 = device.rig_time_s()
     duration = abs(end - start) / velocity
     try:
-        device.write(*SWEEP_CONTROL, 1)
         want = (counter + 1) & 0xFFFF
+        # the start is an event: sent again after a lost answer only if the counter shows it never came
+        device.write(*SWEEP_CONTROL, 1, arrived=lambda: device.read(*SWEEP_COUNTER) == want)
+
+        late = t0 + duration + SWEEP_END_MARGIN_S
 
         def ended():
             for st in L.sweep_states[first_state:]:
                 if st[1] == want and st[0] in (SWEEP_DONE, SWEEP_ABORTED):
                     return st
-            return None
-        state, _, kept = L.wait(ended, timeout_s or (30.0 + 3.0 * duration),
-                                f"the end of sweep {want} of axis {axis}")
+            return "late" if L.last_timestamp > late else None
+        try:
+            got = L.wait(ended, timeout_s or (30.0 + 3.0 * duration), f"the end of sweep {want} of axis {axis}")
+        except ReportLost:
+            got = "late"
+        if got == "late":   # a silent or restarted device is said as such, before it is asked
+            device.check_health(f"the end of sweep {want} of axis {axis}", first_emcy)
+            got = sweep_state_by_sdo(device, want)
+        state, _, kept = got
     finally:
         with L.cond:
             frames, L.collecting = L.collecting, None

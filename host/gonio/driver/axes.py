@@ -15,11 +15,15 @@ from ..od_names import (AXIS_CONTROLWORD, AXIS_ERROR_CODE, AXIS_HOMING_METHOD, A
                         AXIS_PROFILE_ACCELERATION, AXIS_PROFILE_DECELERATION, AXIS_PROFILE_VELOCITY,
                         AXIS_SOFTWARE_POSITION_LIMIT, AXIS_STATUSWORD, AXIS_TARGET_POSITION, NumberedEntry,
                         RPDO_COMMUNICATION_PARAMETER_COB_ID_USED_BY_RPDO, RPDO_MAPPING_PARAMETER_HIGHEST_SUB)
-from .device import Device, DeviceError
+from .device import Device, DeviceError, ReportLost, TransientDeviceError
 from .kinematics import Kinematics
 
 AXIS_NAMES = {1: "sample rotation", 2: "sample swivel", 3: "detector azimuth", 4: "detector elevation"}
 MODE_PP, MODE_PV, MODE_HM = 1, 3, 6
+# A move's end is one statusword frame (TPDO 3), which a burst of lost frames may take:
+# once the rig time (of the frames that do arrive) is this far past the command, longer
+# than any move of the rig takes, the host reads the statusword by SDO instead
+MOVE_REPORT_LATE_S = 60.0
 
 
 class Axis:
@@ -67,15 +71,33 @@ class Axis:
         with self.dev.listener.cond:
             return len(self.dev.listener.statuswords)
 
-    def _wait_sw(self, start: int, mask: int, value: int, timeout_s: float, what: str) -> int:
+    def _wait_sw(self, start: int, mask: int, value: int, timeout_s: float, what: str,
+                 late_s: float | None = None) -> int:
+        """The first statusword since history index `start` with (sw & mask) == value;
+        with late_s, once the rig time is that far past the call without it, the
+        statusword read by SDO (its report lost), TransientDeviceError if it is not so."""
         L = self.dev.listener
+        late = None if late_s is None else self.dev.rig_time_s() + late_s
 
         def seen():
             for sw in L.statuswords[start:]:
                 if sw[self.n - 1] & mask == value:
                     return sw[self.n - 1] | 0x10000  # non-zero even for a zero statusword
-            return 0
-        return L.wait(seen, timeout_s, f"axis {self.n} ({self.name}) {what}") & 0xFFFF
+            return -1 if late is not None and L.last_timestamp > late else 0
+        try:
+            got = L.wait(seen, timeout_s, f"axis {self.n} ({self.name}) {what}")
+        except ReportLost:
+            if late is None:
+                raise
+            got = -1
+        if got != -1:
+            return got & 0xFFFF
+        self.dev.check_health(f"axis {self.n} ({self.name}) {what}")   # a silent device is said as such
+        sw = self.statusword()
+        if sw & mask != value:
+            raise TransientDeviceError(f"axis {self.n} ({self.name}): {what} was not reported and the statusword "
+                                       f"reads 0x{sw:04X}")
+        return sw
 
     # -- commands -----------------------------------------------------------------------------
     def enable(self) -> None:
@@ -109,7 +131,7 @@ class Axis:
         self.write(AXIS_CONTROLWORD, 0x0F)
         start = self._history_len()
         self.write(AXIS_CONTROLWORD, 0x1F)
-        sw = self._wait_sw(start, 0x3400, 0x1400, timeout_s, "homing attained")
+        sw = self._wait_sw(start, 0x3400, 0x1400, timeout_s, "homing attained", MOVE_REPORT_LATE_S)
         self.set_mode(MODE_PP)
         if not sw & 0x1000:
             raise DeviceError(f"axis {self.n} ({self.name}) homing failed (statusword 0x{sw:04X})")
@@ -122,7 +144,7 @@ class Axis:
         self.write(AXIS_CONTROLWORD, 0x0F)
         start = self._history_len()
         self.write(AXIS_CONTROLWORD, 0x1F)
-        self._wait_sw(start, 0x1400, 0x1400, timeout_s, f"the end of the move to {target}")
+        self._wait_sw(start, 0x1400, 0x1400, timeout_s, f"the end of the move to {target}", MOVE_REPORT_LATE_S)
         pos = self.position()
         lo, hi = (self.read(e) for e in AXIS_SOFTWARE_POSITION_LIMIT)
         if pos != target and not (lo < hi and not lo <= target <= hi):
@@ -180,7 +202,7 @@ def move_together(targets: dict[Axis, int], timeout_s: float = 120.0, rpdo_cob: 
     start = next(iter(moving))._history_len()
     dev.send_frame(rpdo_cob, b"".join(w.to_bytes(2, "little") for w in words))
     for a, t in moving.items():
-        a._wait_sw(start, 0x1400, 0x1400, timeout_s, f"the end of the move to {t}")
+        a._wait_sw(start, 0x1400, 0x1400, timeout_s, f"the end of the move to {t}", MOVE_REPORT_LATE_S)
         pos = a.position()
         if pos != t:
             raise DeviceError(f"axis {a.n} ({a.name}) stopped at {pos}, not at its target {t} "

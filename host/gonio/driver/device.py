@@ -31,6 +31,7 @@ from ..od_names import (AXIS_SCALE_DEGREES, AXIS_SCALE_INCREMENTS, CONSUMER_HEAR
 from ..protocol_files import EDS_PATH
 from ..stream import StreamLayout
 from .bus_uri import BusSpec
+from .sdo_retry import DEFAULT_POLICY, StallAwareSdoClient, idempotent_write
 
 NODE_ID = 0x10
 HOST_ID = 0x01
@@ -58,11 +59,27 @@ HEARTBEAT_MARGIN = 3.0
 # how often a wait looks at the heartbeat when nothing else wakes it (wall clock)
 HEALTH_POLL_S = 0.2
 BOOT_UP, OPERATIONAL = 0x00, 0x05
+# what a transfer that may go through when made again fails with: no answer, or the bus
+# refusing the request for a moment (an adapter's full queue, a gateway reconnecting:
+# python-can's socketcand client raises OSError "Broken pipe" until it is back)
+LOST_TRANSFER = (canopen.SdoCommunicationError, can.CanError, OSError)
 
 
 class DeviceError(RuntimeError):
     """The controller did something the measurement cannot continue from, or is not the
     device (or dictionary) this host was built for."""
+
+
+class TransientDeviceError(DeviceError):
+    """The controller could not be heard for a while (answers, heartbeats or reports lost
+    on the way) but has not restarted nor reported a fault: what was being done may be
+    done again once it is heard again (execute/executor.py retries the sweep)."""
+
+
+class ReportLost(TransientDeviceError):
+    """A wait for something the controller sends of itself (a statusword, a sweep's end)
+    can never end: on the in-process simulator, the rig has nothing left to do and every
+    frame it sent has been taken in, so the report was lost on the way."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,10 +120,15 @@ class RigListener(can.Listener):
         # health(what, first_emergency) -> None, called by wait() under the lock; raises
         # DeviceError when the device cannot be what the wait is waiting for (Device sets it)
         self.health = None
+        # stalled() -> True when nothing the wait waits for can come any more (Device sets it
+        # on the in-process simulator, whose clock stands still while it has nothing to do)
+        self.stalled = None
+        self.frames_in = 0    # every frame taken in (canopen's listener has seen it first)
 
     def on_message_received(self, msg: can.Message) -> None:
         cid, data = msg.arbitration_id, bytes(msg.data)
         with self.cond:
+            self.frames_in += 1   # under the lock: a wait sees the count and what the frame said together
             self.last_timestamp = max(self.last_timestamp, msg.timestamp)
             if cid in self.stream_cobs:
                 if self.collecting is not None:
@@ -142,9 +164,12 @@ class RigListener(can.Listener):
                     return v
                 if self.health is not None:
                     self.health(what, first_emergency)
+                if self.stalled is not None and self.stalled():
+                    raise ReportLost(f"{what} did not come: the simulated rig has nothing left to do and the "
+                                     f"host has taken in every frame it sent (lost on the way)")
                 left = end - time.monotonic()
                 if left <= 0:
-                    raise DeviceError(f"timed out after {timeout_s:.1f} s waiting for {what}")
+                    raise TransientDeviceError(f"timed out after {timeout_s:.1f} s waiting for {what}")
                 self.cond.wait(min(left, HEALTH_POLL_S) if self.health is not None else left)
 
 
@@ -215,12 +240,19 @@ class Device:
         self.producer_heartbeat_s = 0.0   # the device's heartbeat period (0x1017), 0: none
         self._boot_ups_before = 0         # boot-ups seen before the node was started
         self._watch_from = 0.0            # the heartbeat's age counts from here at the latest
+        # one SDO transfer at a time: canopen's client is not thread-safe, and the lab's
+        # interlock guard (lab/interlock.py) closes the shutter from its own thread
+        self.sdo_lock = threading.RLock()
 
     # -- connection ---------------------------------------------------------------------
     def connect(self, start: bool = True) -> Identity:
         try:
             bus = can.Bus(**self.spec.kwargs)
         except (can.CanError, OSError, ValueError) as e:
+            if self.spec.kwargs.get("interface") == "gs_usb":   # say whether the adapter or the permission lacks
+                from .discovery import explain_gs_usb_failure
+                raise DeviceError(f"cannot open the bus {self.spec.describe()}: "
+                                  f"{explain_gs_usb_failure(self.spec.kwargs['index'], e)}") from e
             raise DeviceError(f"cannot open the bus {self.spec.describe()}: {e}") from e
         net = canopen.Network(bus)
         net.listeners.append(self.listener)
@@ -230,6 +262,10 @@ class Device:
         net.add_node(self.node)
         if self.spec.simulated:
             self.node.sdo.RESPONSE_TIMEOUT = SIMULATED_SDO_TIMEOUT_S
+            if getattr(self.simulated_rig, "busy", None) is not None:
+                StallAwareSdoClient.adopt(self.node.sdo, self.rig_stalled)
+                self.listener.stalled = self.rig_stalled
+        self.sdo_retries = 0              # transfers made again after a lost frame, over the connection
         self._wait_alive()
         self.identity = self._check_identity()
         self.scales = {n: Fraction(self.read(*AXIS_SCALE_INCREMENTS.of(n)), self.read(*AXIS_SCALE_DEGREES.of(n)))
@@ -331,7 +367,7 @@ class Device:
             if len(L.boot_ups) > self._boot_ups_before:
                 t = L.boot_ups[self._boot_ups_before]
                 raise DeviceError(f"the controller restarted (boot-up seen at {t:.3f} s of rig time){during}; "
-                                  f"its axes lost their position: home them again (a new run) before measuring")
+                                  f"its axes lost their position: home them again before measuring")
             if first_emergency is not None:
                 for e in L.emergencies[first_emergency:]:
                     if e.fatal:
@@ -340,12 +376,39 @@ class Device:
             if age is not None and age[0] > HEARTBEAT_MARGIN * age[1]:
                 last = (f"; its last one came at {L.last_heartbeat[0]:.3f} s of rig time" if L.last_heartbeat
                         else "; none has come since the node was started")
-                raise DeviceError(f"the controller's heartbeat is missing: none for {age[0]:.1f} s, it is sent "
+                raise TransientDeviceError(f"the controller's heartbeat is missing: none for {age[0]:.1f} s, it is sent "
                                   f"every {age[1]:.1f} s (0x1017){last}{during}; is the device powered and on "
                                   f"the bus?")
 
     def _health(self, what: str, first_emergency: int) -> None:
         self.check_health(what, first_emergency)
+
+    def wait_heard(self, grace_s: float) -> None:
+        """After a transient fault: returns once the device answers again and is healthy
+        (no restart meanwhile); TransientDeviceError when it stays silent for grace_s (wall
+        clock), DeviceError on a restart."""
+        end = time.monotonic() + grace_s
+        # asked often (a frame every 20 ms is 0.2 % of the bus): on the simulator a burst of
+        # lost frames is measured in frames, and the rig sends none unasked while it is idle
+        pause = self.retry_policy.backoff_s
+        asked = 0
+        while True:
+            try:   # an answer proves the device is there, whether or not a heartbeat came meanwhile
+                with self.sdo_lock:   # one attempt each: the loop is the retry, at an even pace
+                    self.node.sdo.upload(*DEVICE_TYPE)
+                break
+            except LOST_TRANSFER as e:
+                asked += 1
+                if time.monotonic() > end:
+                    raise TransientDeviceError(f"the controller stayed silent for {grace_s:g} s after a transient "
+                                               f"fault ({asked} requests unanswered): {e}") from e
+            except canopen.SdoAbortedError:   # an abort is an answer too
+                break
+            self.sdo_retries += 1
+            time.sleep(pause)
+        with self.listener.cond:
+            self._watch_from = self._heartbeat_clock()   # the heartbeat's age counts from the answer
+        self.check_health("the recovery from a transient fault")
 
     def configure_settling(self, residual: float = SETTLING_RESIDUAL) -> list[int]:
         """Sets each stage's settling time (GAIN_SETTLING_TIME) long enough for the switching transient
@@ -394,26 +457,59 @@ class Device:
         self.network.send_message(cob_id, bytes(data))
 
     def read_bytes(self, index: int, sub: int) -> bytes:
+        """An SDO upload, made again after a lost frame (sdo_retry.py); an abort is the
+        device's answer and is not retried."""
         try:
-            return self.node.sdo.upload(index, sub)
+            return self._retried(lambda: self.node.sdo.upload(index, sub))
         except canopen.SdoAbortedError as e:
             raise DeviceError(f"reading 0x{index:04X}:{sub:02X} aborted with 0x{e.code:08X}") from e
-        except canopen.SdoCommunicationError as e:
-            raise DeviceError(f"no SDO answer reading 0x{index:04X}:{sub:02X}: {e}") from e
+        except LOST_TRANSFER as e:
+            raise TransientDeviceError(f"no SDO answer reading 0x{index:04X}:{sub:02X} in "
+                                       f"{self.retry_policy.attempts} attempts: {e}") from e
+
+    retry_policy = DEFAULT_POLICY
+
+    def _retried(self, transfer, arrived=None):
+        """transfer() until it is answered, at most retry_policy.attempts times with the
+        policy's pauses; before each repeat, arrived() (if given) may say that the lost
+        attempt took effect after all (its answer was what got lost), and nothing is sent."""
+        pauses = self.retry_policy.pauses_s()
+        for attempt in range(len(pauses) + 1):
+            try:
+                with self.sdo_lock:
+                    return transfer()
+            except LOST_TRANSFER:
+                if attempt == len(pauses):
+                    raise
+            time.sleep(pauses[attempt])
+            self.sdo_retries += 1
+            if arrived is not None and arrived():
+                return None
 
     def read(self, index: int, sub: int = 0) -> int | float:
         var = self._var(index, sub)
         return var.decode_raw(self.read_bytes(index, sub))
 
-    def write(self, index: int, sub: int, value) -> None:
+    def write(self, index: int, sub: int, value, arrived=None) -> None:
+        """An SDO download, made again after a lost frame when that is safe: at once for a
+        value, and for an event (sdo_retry.EVENT_WRITES) only when arrived() -- by default
+        the object read back -- says that the lost one never reached the device."""
         var = self._var(index, sub)
+        data = var.encode_raw(value)
+        if arrived is None and not idempotent_write(index, sub):
+            arrived = lambda: self._shows(index, sub, data)  # noqa: E731
         try:
-            self.node.sdo.download(index, sub, var.encode_raw(value))
+            self._retried(lambda: self.node.sdo.download(index, sub, data), arrived)
         except canopen.SdoAbortedError as e:
             raise DeviceError(f"writing {value!r} to 0x{index:04X}:{sub:02X} ({var.name}) aborted with "
                               f"0x{e.code:08X}: {e}") from e
-        except canopen.SdoCommunicationError as e:
-            raise DeviceError(f"no SDO answer writing 0x{index:04X}:{sub:02X}: {e}") from e
+        except LOST_TRANSFER as e:
+            raise TransientDeviceError(f"no SDO answer writing 0x{index:04X}:{sub:02X} in "
+                                       f"{self.retry_policy.attempts} attempts: {e}") from e
+
+    def _shows(self, index: int, sub: int, data: bytes) -> bool:
+        """True when the object reads back as `data` (an event write that did arrive)."""
+        return self.read_bytes(index, sub)[:len(data)] == data
 
     def _var(self, index: int, sub: int):
         obj = self.node.object_dictionary[index]
@@ -436,6 +532,17 @@ class Device:
         """The simulator's rig object when the bus is the in-process simulator, else None
         (the host never imports gonio_sim; it only looks for what the bus offers)."""
         return getattr(self.network.bus, "rig", None) if self.network else None
+
+    def rig_stalled(self) -> bool:
+        """On the in-process simulator: True when the rig has nothing left to do and the
+        host has taken in every frame it delivered, so that an answer or report not here
+        now never comes (the rig's clock stands still until the host sends); else False."""
+        rig = self.simulated_rig
+        busy = getattr(rig, "busy", None) if rig is not None else None
+        if busy is None:
+            return False
+        with rig.cond:
+            return not busy() and getattr(rig, "frames_to_host", -1) == self.listener.frames_in
 
     def rig_time_s(self) -> float:
         """Rig time so far: the time stamp of the newest frame (virtual time on a simulator)."""

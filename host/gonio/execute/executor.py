@@ -10,6 +10,7 @@ import time
 from ..driver.acquisition import SweepResult, run_sweep, set_gain, set_shutter
 from ..driver.axes import all_axes, map_controlword_rpdo, move_together
 from ..driver.device import Device, DeviceError
+from .recovery import SWEEP_ATTEMPTS, with_recovery
 from ..driver.kinematics import run_up_increments
 from ..od_names import AXIS_PROFILE_ACCELERATION
 from ..scan.plan import Plan, Sweep, estimate_cost, validate
@@ -43,6 +44,7 @@ class Executor:
         self.executed: list[Sweep] = []
         self._gain = "unset"
         self._shutter = None
+        self.retried_sweeps = 0   # sweeps done again after a transient fault
 
     def positions_deg(self) -> dict[int, float]:
         return {n: a.position_deg() for n, a in self.axes.items()}
@@ -62,6 +64,34 @@ class Executor:
         targets[self.axes[s.axis]] = start - direction * run_up_increments(velocity, self._acceleration[s.axis])
         move_together(targets, rpdo_cob=self._rpdo)
 
+    def _measured(self, i: int, s: Sweep, start: int, end: int, velocity: int) -> SweepResult:
+        """Sweep i prepared and run.  After a transient fault (answers, reports or
+        heartbeats lost on the way) the device is waited for, and the sweep done again
+        from its start, up to SWEEP_ATTEMPTS times (recovery.with_recovery): what it had
+        streamed is incomplete and is not stored, the sweeps stored before it are
+        untouched.  Every fault is an event in the raw file; one that cannot be survived
+        raises."""
+        told = []
+
+        def step():
+            self._prepare(s, start, end, velocity)
+            return run_sweep(self.dev, s.axis, start, end, velocity, s.rate_hz)
+
+        def fault(e, attempt):
+            last = attempt == SWEEP_ATTEMPTS
+            self.writer.add_event({"sweep": i, "error" if last else "transient": str(e), "attempt": attempt,
+                                   "rig_time_s": self.dev.rig_time_s()})
+            told.append(e)
+            if not last:
+                self.retried_sweeps += 1
+                self._gain, self._shutter = "unset", None     # set again: the device's state is not known
+        try:
+            return with_recovery(self.dev, self.axes, step, fault, SWEEP_ATTEMPTS)
+        except DeviceError as e:
+            if not told or e is not told[-1]:   # a fault the recovery itself met, or one not transient
+                self.writer.add_event({"sweep": i, "error": str(e), "rig_time_s": self.dev.rig_time_s()})
+            raise
+
     def run(self, plan: Plan, group_of=lambda s: s.kind) -> list[ExecutedSweep]:
         """Runs every sweep, each into the raw-file group group_of(sweep); returns them as
         executed, in order."""
@@ -76,13 +106,8 @@ class Executor:
             a = self.axes[s.axis]
             start, end = a.to_increments(s.start_deg), a.to_increments(s.end_deg)
             velocity = max(1, round(s.velocity_deg_s * float(a.scale)))
-            self._prepare(s, start, end, velocity)
             t0 = time.monotonic()
-            try:
-                result = run_sweep(self.dev, s.axis, start, end, velocity, s.rate_hz)
-            except DeviceError as e:
-                self.writer.add_event({"sweep": i, "error": str(e), "rig_time_s": self.dev.rig_time_s()})
-                raise
+            result = self._measured(i, s, start, end, velocity)
             group = group_of(s)
             done.append(ExecutedSweep(group, s, result, self.writer.add_sweep(group, s.to_dict(), result)))
             for e in result.emergencies:
@@ -90,6 +115,9 @@ class Executor:
             if result.missing:
                 self.writer.add_event({"sweep": i, "warning": f"{result.missing} samples of {result.kept} missing"})
             self.executed.append(s)
+            sweep_done = getattr(self.progress, "sweep_done", None)
+            if sweep_done is not None:    # the live viewer (gonio measure --view, view/live.py) sees every sweep
+                sweep_done(self, plan, s, result)
             if task is not None:
                 self.progress.update(task, advance=cost.per_sweep_s[i],
                                      description=f"{plan.strategy or 'plan'}: sweep {i + 1}/{len(plan.sweeps)} "

@@ -14,6 +14,8 @@ import numpy as np
 
 from gonio.brtf import ReducedRun
 
+from ..storage.safe_write import replaced_atomically
+
 COLUMNS = ("theta_in_deg", "phi_in_deg", "theta_out_deg", "phi_out_deg", "side", "brtf_per_sr",
            "sigma_per_sr", "solid_angle_sr")
 
@@ -21,7 +23,7 @@ COLUMNS = ("theta_in_deg", "phi_in_deg", "theta_out_deg", "phi_out_deg", "side",
 def write_csv(run: ReducedRun, path) -> pathlib.Path:
     """Write every point of every incidence of `run`; returns the path."""
     path = pathlib.Path(path)
-    with path.open("w", newline="") as fh:
+    with replaced_atomically(path) as tmp, tmp.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(COLUMNS)
         for inc in run.incidences:

@@ -20,6 +20,7 @@ import pathlib
 import gonio
 
 from ..models.adaptive import Discretisation
+from ..storage.safe_write import write_text
 
 
 def write_direction_list(disc: Discretisation, path, *, achieved: dict | None = None,
@@ -45,5 +46,5 @@ def write_direction_list(disc: Discretisation, path, *, achieved: dict | None = 
     lines += [f"# warning: {w}" for w in warnings]
     lines.append("theta_out_deg phi_out_deg brtf_per_sr")
     lines += [f"{t:.6f} {p:.6f} {v:.9g}" for t, p, v in zip(theta, phi, disc.values)]
-    path.write_text("\n".join(lines) + "\n")
+    write_text(path, "\n".join(lines) + "\n")
     return path

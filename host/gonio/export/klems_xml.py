@@ -28,6 +28,7 @@ import gonio
 
 from ..models.quadrature import integrate_projected
 from ..models.two_stage import TwoStageModel
+from ..storage.safe_write import write_text
 from . import klems_basis as kb
 
 
@@ -182,6 +183,6 @@ def write_klems_xml(model: TwoStageModel, path, *, n_sub: int = 8, n_incident: i
         matrices[c], hemi[c], clipped[c] = m, hemispherical_sums(m), frac
     path = pathlib.Path(path) if path is not None else None
     if path is not None:
-        path.write_text(_xml(model, matrices, source))
+        write_text(path, _xml(model, matrices, source))
     return KlemsExport(path=path, matrices=matrices, hemispherical=hemi, clipped_fraction=clipped,
                        n_sub=n_sub, n_incident=n_incident)

@@ -26,7 +26,9 @@ and wants off-plane incident phi at least 1 deg away from multiples of 90; the w
 reports when a set of files breaks either.
 
 Import: each file is checked line by line; a malformed file raises PabOptoFormatError
-naming the file, the line and what was expected.  pab-opto files carry no per-point
+naming the file, the line and what was expected -- a number that is not finite, a value
+negative beyond the noise or absurdly large (NEGATIVE_NOISE_PER_SR, MAX_PLAUSIBLE_PER_SR)
+among them, before anything is computed.  pab-opto files carry no per-point
 uncertainty, so the importer assigns sigma = sqrt((sigma_relative * value)^2 +
 sigma_floor^2) and records that assumption in the run's metadata.
 """
@@ -44,8 +46,12 @@ from gonio.brtf import IncidenceBRTF, ReducedRun
 
 from ..fit.per_incidence import side_points
 from ..geometry.directions import other_face_angles_deg
+from ..storage.safe_write import replaced_atomically
 
 SIDE_CODES = {"transmission": "T", "reflection": "R"}
+# the names write_pabopto gives its files (fnmatch): what `gonio export --format pabopto`
+# will not write over in its directory without --force
+WRITTEN_PATTERNS = ("*_[TR]_theta*_phi*.dat", "*_[TR]_back_theta*_phi*.dat")
 
 
 class PabOptoFormatError(ValueError):
@@ -104,7 +110,7 @@ def write_pabopto(run: ReducedRun, directory, *, value_format: str = "BSDF", sid
             fname = (f"{_safe(name)}_{SIDE_CODES[side]}{'_back' if back else ''}_theta{inc.theta_in_deg:06.2f}"
                      f"_phi{inc.phi_in_deg % 360:06.2f}.dat")
             path = directory / fname
-            with path.open("w") as fh:
+            with replaced_atomically(path) as tmp, tmp.open("w") as fh:
                 fh.write(f"#sample_name \"{name}\"\n")
                 fh.write(f"#format: theta phi {value_format}\n")
                 fh.write(f"#intheta {float(t_in):.6g}\n#inphi {float(p_in) % 360:.6g}\n#upphi 90\n")
@@ -135,6 +141,17 @@ def write_pabopto(run: ReducedRun, directory, *, value_format: str = "BSDF", sid
 
 
 _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_NON_FINITE = r"[-+]?(?:nan|inf|infinity)"
+
+# the per-point uncertainty read_pabopto assumes (pab-opto files carry none)
+SIGMA_RELATIVE = 0.03
+SIGMA_FLOOR_PER_SR = 1e-4
+# A value below -3 sigma of that floor is no noise around zero but a broken file (the
+# simulator's reader refuses any negative value; measured data scatter a little below
+# zero after the dark is subtracted).  Above 1e7 1/sr is no material: a perfect mirror
+# seen through a 0.36-mm aperture at 1 m (1e-7 sr) gives that.
+NEGATIVE_NOISE_PER_SR = 3 * SIGMA_FLOOR_PER_SR
+MAX_PLAUSIBLE_PER_SR = 1e7
 
 
 @dataclasses.dataclass
@@ -167,6 +184,28 @@ class _Parsed:
             return "front", t, p
         tb, pb = other_face_angles_deg(t, p)
         return "back", round(float(tb), 6), round(float(pb), 6) if tb > 0 else 0.0
+
+
+def _data_line(path, n: int, raw: str, fields: list[str], unit: str) -> tuple[float, float, float]:
+    """(theta_out, phi_out, value) of data line n, checked: three finite numbers, theta_out
+    in [0, 180] deg, the value neither negative beyond the noise nor absurdly large."""
+    if len(fields) == 3 and any(re.fullmatch(_NON_FINITE, f, re.IGNORECASE) for f in fields):
+        raise PabOptoFormatError(path, n, f"non-finite number in {raw!r}; expected three finite numbers")
+    if len(fields) != 3 or not all(re.fullmatch(_NUM, f) for f in fields):
+        raise PabOptoFormatError(path, n, f"expected a data line 'theta phi value' (three numbers), got {raw!r}")
+    t, p, v = (float(f) for f in fields)
+    if not (math.isfinite(t) and math.isfinite(p) and math.isfinite(v)):
+        raise PabOptoFormatError(path, n, f"non-finite number in {raw!r} (beyond the range of a float)")
+    if not (0.0 <= t <= 180.0):
+        raise PabOptoFormatError(path, n, f"theta_out {t:g} outside [0, 180] deg")
+    if v < -NEGATIVE_NOISE_PER_SR:
+        raise PabOptoFormatError(path, n, f"{unit} value {v:g} 1/sr is negative beyond the noise (below "
+                                          f"-{NEGATIVE_NOISE_PER_SR:g}); a BRTF is >= 0")
+    if v > MAX_PLAUSIBLE_PER_SR:
+        raise PabOptoFormatError(path, n, f"{unit} value {v:g} 1/sr is not a measured value (above "
+                                          f"{MAX_PLAUSIBLE_PER_SR:g}, a perfect mirror seen through a 0.36-mm "
+                                          f"aperture at 1 m)")
+    return t, p, v
 
 
 def parse_pabopto(path) -> _Parsed:
@@ -204,7 +243,7 @@ def parse_pabopto(path) -> _Parsed:
                     raise PabOptoFormatError(path, n, f"expected '#format: theta phi DSF|BSDF|BRDF|BTDF', got {line!r}")
                 fmt = m.group(1).upper()
             elif key in ("intheta", "inphi", "upphi"):
-                if not re.fullmatch(_NUM, rest):
+                if not re.fullmatch(_NUM, rest) or not math.isfinite(float(rest)):
                     raise PabOptoFormatError(path, n, f"expected '#{key} <degrees>', got {line!r}")
                 v = float(rest)
                 if key == "intheta":
@@ -215,7 +254,7 @@ def parse_pabopto(path) -> _Parsed:
                     up_phi = v
             elif key == "incident_angle":
                 m = re.fullmatch(rf"({_NUM})\s+({_NUM})", rest)
-                if not m:
+                if not m or not all(math.isfinite(float(g)) for g in m.groups()):
                     raise PabOptoFormatError(path, n, f"expected '#incident_angle <theta> <phi>', got {line!r}")
                 theta_in, phi_in = float(m.group(1)), float(m.group(2))
             elif key in ("colorimetry:", "colorimetry"):
@@ -227,15 +266,7 @@ def parse_pabopto(path) -> _Parsed:
             continue                                   # other header lines are comments
         if first_data is None:
             first_data = n
-        fields = line.split()
-        if len(fields) != 3 or not all(re.fullmatch(_NUM, f) for f in fields):
-            raise PabOptoFormatError(path, n, f"expected a data line 'theta phi value' (three numbers), got {raw!r}")
-        t, p, v = (float(f) for f in fields)
-        if not (math.isfinite(t) and math.isfinite(p) and math.isfinite(v)):
-            raise PabOptoFormatError(path, n, f"non-finite number in {raw!r}")
-        if not (0.0 <= t <= 180.0):
-            raise PabOptoFormatError(path, n, f"theta_out {t:g} outside [0, 180] deg")
-        rows.append((t, p, v))
+        rows.append(_data_line(path, n, raw, line.split(), fmt or "BSDF"))
     if fmt is None:
         raise PabOptoFormatError(path, None, "no '#format: theta phi DSF|BSDF' header line (pabopto2bsdf requires it)")
     if theta_in is None or (phi_in is None and theta_in > 0):
@@ -267,7 +298,7 @@ def files_by_incidence(paths) -> dict[tuple[str, float, float], list[pathlib.Pat
     return out
 
 
-def read_pabopto(paths, *, sigma_relative: float = 0.03, sigma_floor: float = 1e-4,
+def read_pabopto(paths, *, sigma_relative: float = SIGMA_RELATIVE, sigma_floor: float = SIGMA_FLOOR_PER_SR,
                  sample_name: str | None = None) -> ReducedRun:
     """Import pab-opto files into a ReducedRun; files of the same incidence (a transmission
     and a reflection file) are merged.  Angles are turned into our frame (up at phi = 90)

@@ -33,6 +33,7 @@ import gonio
 
 from ..models.calsyntax import CAL_HELPERS, cal_number
 from ..models.two_stage import VARIABLES, SideModel, TwoStageModel
+from ..storage.safe_write import write_text
 
 
 def _cal_polynomial(coefficients, x: str) -> str:
@@ -118,5 +119,5 @@ def cal_text(model: TwoStageModel, source: str = "") -> str:
 def write_radiance_cal(model: TwoStageModel, path, source: str = "") -> pathlib.Path:
     """Write the function file; returns its path."""
     path = pathlib.Path(path)
-    path.write_text(cal_text(model, source))
+    write_text(path, cal_text(model, source))
     return path

@@ -20,6 +20,7 @@ from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.adaptive import TENSOR_TREE_MAX_DEPTH, adapt, tensor_tree_depth, tensor_tree_depth_needed
 from ..models.directions import forward_direction
 from ..models.two_stage import TwoStageModel
+from ..storage.safe_write import write_text
 from .radiance_cal import write_radiance_cal
 from .radiance_tools import RadianceToolError, run_tool
 
@@ -79,6 +80,6 @@ def write_tensor_tree(model: TwoStageModel, path, *, depth: int | None = None, c
         proc = run_tool("bsdf2ttree", args, cwd=tmp)
     if "<WindowElement" not in proc.stdout:
         raise RadianceToolError(f"bsdf2ttree wrote no BSDF XML: {proc.stderr.strip()}")
-    path.write_text(proc.stdout)
+    write_text(path, proc.stdout)
     return TensorTreeExport(path=path, depth=int(depth), depth_from=why, command=["bsdf2ttree", *args],
                             warnings=warnings)

@@ -42,6 +42,7 @@ from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.registry import make_model
 from ..models.two_stage import FORMAT as MODEL_FORMAT
 from ..models.two_stage import TwoStageModel
+from ..storage.safe_write import write_text
 from .conservation import CheckReport, check_abbe, check_energy, check_negativity, hemispherical
 from .per_incidence import IncidenceFit, fit_incidence, side_points
 from .two_stage import fit_side_model
@@ -105,7 +106,7 @@ class RunFit:
 
     def write_json(self, path, include_residuals: bool = False) -> pathlib.Path:
         path = pathlib.Path(path)
-        path.write_text(json.dumps(_clean(self.to_dict(include_residuals)), indent=1, allow_nan=False) + "\n")
+        write_text(path, json.dumps(_clean(self.to_dict(include_residuals)), indent=1, allow_nan=False) + "\n")
         return path
 
 
@@ -255,6 +256,9 @@ def read_fit_json(path) -> tuple[TwoStageModel, list[IncidenceFit], dict]:
     path = pathlib.Path(path)
     try:
         doc = json.loads(path.read_text())
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: cannot read a fit file: not a text file (a measurement? a fit.json is "
+                         f"what `gonio fit` writes)") from exc
     except (OSError, json.JSONDecodeError) as exc:
         raise ValueError(f"{path}: cannot read a fit file: {exc}") from exc
     fmt = doc.get("format") if isinstance(doc, dict) else None

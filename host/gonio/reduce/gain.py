@@ -313,8 +313,11 @@ def calibrate_gains(samples, tau_s) -> GainCalibration:
         vals, sig, rates = (np.array([p[k] for p in v]) for k in range(3))
         sigma_e = TAU_REL_SIGMA * float(np.hypot(tau_s[a], tau_s[b]))
         mean, s, n, e, (e_data, e_data_sigma) = combine_pair(vals, sig, rates, sigma_e)
+        # None where the switches do not observe the lag error (all at one rate): the summary
+        # goes into the reduced file, which carries finite numbers only
         pairs[f"{a}-{b}"] = {"log_ratio": mean, "sigma": s, "switches": len(v), "used": n, "lag_error_s": e,
-                             "lag_error_data_s": e_data, "lag_error_data_sigma_s": e_data_sigma}
+                             "lag_error_data_s": e_data,
+                             "lag_error_data_sigma_s": e_data_sigma if np.isfinite(e_data_sigma) else None}
         rows.append((a, b, mean, s))
         lag_rows.append((a, b, e_data, e_data_sigma))
     # connected to stage 0

@@ -98,6 +98,9 @@ class LampStability:
         p = pathlib.Path(path)
         try:
             d = json.loads(p.read_text())
+        except UnicodeDecodeError:
+            raise ValueError(f"lamp stability file {p}: not a text file (a measurement? the file is what "
+                             f"`gonio lamp-stability -o` writes)") from None
         except (OSError, json.JSONDecodeError) as e:
             raise ValueError(f"lamp stability file {p}: {e}") from None
         return cls.from_dict(d, str(p))

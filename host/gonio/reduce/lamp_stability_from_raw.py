@@ -65,7 +65,12 @@ def from_raw_files(paths, jobs: int = 1, progress=None) -> tuple[LampStability, 
                 take(p, raster_pair(p))
             except (OSError, ValueError, KeyError) as e:
                 take(p, e)
-    st = estimate([q.span_s for q in pairs], [q.change for q in pairs], [q.sigma_change for q in pairs],
-                  source=f"{len(pairs)} raw files")
+    try:
+        st = estimate([q.span_s for q in pairs], [q.change for q in pairs], [q.sigma_change for q in pairs],
+                      source=f"{len(pairs)} raw files")
+    except ValueError as e:             # too few runs: say which files were left out, and why
+        if not skipped:
+            raise
+        raise ValueError(f"{e}; left out: " + "; ".join(f"{p} ({why})" for p, why in skipped.items())) from e
     st = dataclasses.replace(st, pointing_rms_deg=pointing_rms_deg([q.center_deg for q in pairs]))
     return st, pairs, skipped

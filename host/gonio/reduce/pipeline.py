@@ -27,6 +27,7 @@ from .noise import proportional_noise
 from .pointing import with_pointing_terms
 from .reciprocity import check_reciprocity
 from .reference import ReferenceBeam, raster_integral, reference_from_raster
+from .result_checks import incidence_warnings, run_completeness
 from .samples import SweepSamples, sweep_samples
 from .gain_share import flux_shares, point_stages
 from .shadowed_specular import SpecularSeen, with_shadowed_specular
@@ -403,38 +404,58 @@ def write_reduction(path, run: ReducedRun, cal: Calibration) -> None:
 def reduce_run(path, lamp_stability: LampStability | None = None) -> tuple[ReducedRun, Calibration]:
     """Reduces the raw file at `path`: every incidence's BRTF and tau/rho budgets, and the
     calibration they used.  lamp_stability: the rig's lamp constants (default the
-    simulated rig's; `gonio lamp-stability` measures a real rig's)."""
+    simulated rig's; `gonio lamp-stability` measures a real rig's).  A run that did not
+    finish is reduced as far as it goes, its metadata saying what is missing ("incomplete");
+    one that stopped too early to be reduced raises ValueError saying both."""
     with RawRun(path) as run:
-        cal = calibrate(run, lamp_stability)
-        measured = []
-        for group in run.incidences():
-            measured += _samples(run, group, cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)
-        cal.proportional_noise, _ = proportional_noise(measured)
-        specular = [{} for _ in run.incidences()]
-        incidences = [reduce_incidence(run, g, cal, cal.proportional_noise, sp)
-                      for g, sp in zip(run.incidences(), specular)]
-        if sphere.REFLECTION in run.attr("sides", [sphere.TRANSMISSION]):
-            # a specular peak in the detector's shadow: estimated from the run, and said so
-            # (before the pointing term, whose slope in theta_in it is part of)
-            seen = [SpecularSeen(i.theta_in_deg, i.phi_in_deg, i.face, sp["flux"])
-                    for i, sp in zip(incidences, specular)]
-            holes = [hole_radius_deg(i.theta_in_deg, retro_exclusion_deg(run)) for i in incidences]
-            incidences, notes = with_shadowed_specular(incidences, seen, holes)
-            cal.warnings.extend(notes)
-        incidences = with_pointing_terms(incidences, cal.lamp_stability.pointing_rms_deg)
-        meta = {k: run.attr(k) for k in ("sample_name", "operator_notes", "rig", "strategy", "eds_sha256")}
-        meta["raw_file"] = str(path)
-        reduced = ReducedRun(str(run.attr("sample_name", "")), incidences, meta)
-        # Sigma scales every incidence alike and cancels between the two of a pair
-        check = check_reciprocity(reduced, rel_sigma_common=cal.reference.sigma_rel_uncertainty)
-        meta["reciprocity"] = check.to_dict() | {"warnings": check.warnings(reduced)}
-        return reduced, cal
+        incomplete = run_completeness(run)
+        try:
+            return _reduce_open_run(run, path, lamp_stability, incomplete)
+        except ValueError as e:
+            if not incomplete:
+                raise
+            raise ValueError(f"{e} -- {incomplete[0]}") from e
+
+
+def _reduce_open_run(run: RawRun, path, lamp_stability: LampStability | None,
+                     incomplete: list[str]) -> tuple[ReducedRun, Calibration]:
+    """reduce_run of the raw file open as `run`."""
+    cal = calibrate(run, lamp_stability)
+    # a run that stopped as an incidence began has its group without a sweep: left out
+    # here, named in `incomplete`
+    groups = [g for g in run.incidences() if run.sweeps(g) or not incomplete]
+    measured = []
+    for group in groups:
+        measured += _samples(run, group, cal.electronics, cal.dark, cal.scales, cal.reference.r0_counts)
+    cal.proportional_noise, _ = proportional_noise(measured)
+    specular = [{} for _ in groups]
+    incidences = [reduce_incidence(run, g, cal, cal.proportional_noise, sp) for g, sp in zip(groups, specular)]
+    if sphere.REFLECTION in run.attr("sides", [sphere.TRANSMISSION]):
+        # a specular peak in the detector's shadow: estimated from the run, and said so
+        # (before the pointing term, whose slope in theta_in it is part of)
+        seen = [SpecularSeen(i.theta_in_deg, i.phi_in_deg, i.face, sp["flux"])
+                for i, sp in zip(incidences, specular)]
+        holes = [hole_radius_deg(i.theta_in_deg, retro_exclusion_deg(run)) for i in incidences]
+        incidences, notes = with_shadowed_specular(incidences, seen, holes)
+        cal.warnings.extend(notes)
+    incidences = with_pointing_terms(incidences, cal.lamp_stability.pointing_rms_deg)
+    meta = {k: run.attr(k) for k in ("sample_name", "operator_notes", "rig", "strategy", "eds_sha256")}
+    meta["raw_file"] = str(path)
+    meta["incomplete"] = incomplete      # [] for a finished run (reduce/result_checks.py)
+    reduced = ReducedRun(str(run.attr("sample_name", "")), incidences, meta)
+    # Sigma scales every incidence alike and cancels between the two of a pair
+    check = check_reciprocity(reduced, rel_sigma_common=cal.reference.sigma_rel_uncertainty)
+    meta["reciprocity"] = check.to_dict() | {"warnings": check.warnings(reduced)}
+    return reduced, cal
 
 
 def reduction_warnings(reduced: ReducedRun, cal: Calibration) -> list[str]:
-    """What a reduction warns about: the calibration's warnings, and the incidences whose
-    sigma leaves out the lamp-pointing term for want of a neighbouring incidence."""
-    warnings = list(cal.warnings) + list(reduced.metadata.get("reciprocity", {}).get("warnings", []))
+    """What a reduction warns about: a run that did not finish, the calibration's
+    warnings, the incidences whose sigma leaves out the lamp-pointing term for want of a
+    neighbouring incidence, and hemispherical values of low coverage or non-physical
+    (reduce/result_checks.py)."""
+    warnings = (list(reduced.metadata.get("incomplete", [])) + list(cal.warnings)
+                + list(reduced.metadata.get("reciprocity", {}).get("warnings", [])))
     two_faced = any(inc.face != "front" for inc in reduced.incidences)
     lonely = [f"{inc.face} {inc.theta_in_deg:g}" if two_faced else f"{inc.theta_in_deg:g}"
               for inc in reduced.incidences if inc.tau is not None and inc.tau.sigma_pointing is None]
@@ -446,4 +467,4 @@ def reduction_warnings(reduced: ReducedRun, cal: Calibration) -> list[str]:
                         f"{cal.lamp_stability.pointing_rms_deg:.4f} deg rms); where tau_dh changes fast with "
                         f"theta_in (delta-like, banded samples: honeycomb 0.0084 per deg at the normal) measure "
                         f"a neighbouring incidence too")
-    return warnings
+    return warnings + [w for inc in reduced.incidences for w in incidence_warnings(inc)]

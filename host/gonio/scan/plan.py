@@ -120,7 +120,9 @@ class Plan:
                    [(float(t), float(p)) for t, p in incs], str(d.get("strategy", "")), d.get("parameters") or {})
 
     def save(self, path) -> None:
-        Path(path).write_text(self.to_json())
+        """The plan as JSON at `path`, replaced atomically (storage/safe_write.py)."""
+        from ..storage.safe_write import write_text
+        write_text(path, self.to_json())
 
     @classmethod
     def load(cls, path) -> "Plan":

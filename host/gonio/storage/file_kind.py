@@ -1,13 +1,12 @@
 """Which kind of measurement input a file is: one of the project's HDF5 files (reduced or
 raw, told apart by their format attribute) or a text file (pab-opto files from another
 goniophotometer, which their own reader checks line by line).  An HDF5 file of any other
-kind is refused here, naming the file and what was expected."""
+kind, or one cut short, is refused here, naming the file and what was expected."""
 from __future__ import annotations
 
 from pathlib import Path
 
-import h5py
-
+from .hdf5_open import has_signature, open_hdf5
 from .raw import FORMAT as RAW_FORMAT, FORMATS_READ as RAW_FORMATS
 from .reduced import FORMAT as REDUCED_FORMAT, FORMATS_READ as REDUCED_FORMATS
 
@@ -25,13 +24,10 @@ def file_kind(path) -> str:
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"{path}: no such file")
-    if not h5py.is_hdf5(p):
+    if not has_signature(p):
         return TEXT
-    try:
-        with h5py.File(p, "r") as h:
-            fmt = h.attrs.get("format")
-    except OSError as e:
-        raise InputKindError(f"{path} looks like an HDF5 file but cannot be opened ({e}); expected {EXPECTED}") from e
+    with open_hdf5(p, EXPECTED, InputKindError) as h:
+        fmt = h.attrs.get("format")
     if fmt in REDUCED_FORMATS:
         return REDUCED
     if fmt in RAW_FORMATS:

@@ -28,7 +28,12 @@ are: every incidence on the front face (RawRun.face).
 The file is flushed after every sweep, so an interrupted run keeps what was measured.
 `plan` is written when the run starts, as planned (plan_status "planned": a replayed plan
 whole, else each incidence's first stage), and replaced by the plan as executed -- dark,
-reference and calibration sweeps included -- when it ends (plan_status "executed").
+reference and calibration sweeps included -- when it ends (plan_status "executed").  A run
+that stops (a fault it cannot survive, a Ctrl-C) sets plan_status "interrupted" and adds a
+"stopped" event; `gonio measure --resume` (gonio.resume) reopens such a file, keeps every
+sweep in it, and needs the root attribute measure_options (JSON: the run's options) and
+each incidence's `complete` attribute (1 once its sweeps and peak block are done); its
+beam check after the interruption is in /resume_check, which no reduction reads.
 """
 from __future__ import annotations
 
@@ -39,6 +44,8 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+
+from .hdf5_open import open_hdf5
 
 FORMAT = "gonio-raw/2"
 FORMATS_READ = ("gonio-raw/1", FORMAT)
@@ -66,11 +73,19 @@ class SweepRecord:
 
 
 class RawWriter:
+    """The raw file of a run, written in place as it grows (an interrupted run keeps what
+    it measured); an existing file is replaced only with overwrite (gonio measure
+    --force), never opened over otherwise -- h5py's mode "w-" refuses it at the opening
+    itself, so a file that appeared since the command checked its output is safe too."""
+
     def __init__(self, path, metadata: dict, overwrite: bool = False):
         self.path = Path(path)
-        if self.path.exists() and not overwrite:
-            raise FileExistsError(f"{self.path} exists; give another name (nothing already measured is overwritten)")
-        self.f = h5py.File(self.path, "w")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            self.f = h5py.File(self.path, "w" if overwrite else "w-")
+        except FileExistsError as e:
+            raise FileExistsError(f"{self.path} exists; give another name, or --force to replace it (nothing "
+                                  f"already measured is overwritten unasked)") from e
         self.f.attrs["format"] = FORMAT
         self.f.attrs["created"] = datetime.datetime.now(datetime.timezone.utc).isoformat()
         for k, v in metadata.items():
@@ -126,6 +141,26 @@ class RawWriter:
         self.f.flush()
         return SweepRecord(g.name, datasets, attrs)
 
+    @classmethod
+    def reopened(cls, path) -> "RawWriter":
+        """The raw file of an interrupted run opened to go on writing it (gonio measure
+        --resume): every sweep in it stays, new ones are numbered after them."""
+        self = cls.__new__(cls)
+        self.path = Path(path)
+        self.f = h5py.File(self.path, "r+")
+        if self.f.attrs.get("format") != FORMAT:
+            fmt = self.f.attrs.get("format")
+            self.f.close()
+            raise RawFileError(f"{self.path} has format {fmt!r}; only a {FORMAT} raw file can be resumed")
+        self._counts = {g: len([k for k in self.f[g] if k.startswith("sweep_")]) for g in self.f
+                        if isinstance(self.f[g], h5py.Group)}
+        self.face = None
+        return self
+
+    def sweep_count(self) -> int:
+        """Sweeps stored so far, in every group."""
+        return sum(self._counts.values())
+
     def close(self) -> None:
         if self.f:
             self.f.close()
@@ -137,10 +172,7 @@ class RawRun:
 
     def __init__(self, path):
         self.path = Path(path)
-        try:
-            self.f = h5py.File(self.path, "r")
-        except OSError as e:
-            raise RawFileError(f"{self.path} is not an HDF5 file: {e}") from e
+        self.f = open_hdf5(self.path, f"a raw file ({FORMAT})", RawFileError)
         fmt = self.f.attrs.get("format")
         if fmt not in FORMATS_READ:
             self.f.close()

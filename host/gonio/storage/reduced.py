@@ -15,6 +15,8 @@ import h5py
 import numpy as np
 
 from ..brtf import IncidenceBRTF, ReducedRun, TauBudget
+from .hdf5_open import open_hdf5
+from .safe_write import replaced_atomically
 
 FORMAT = "gonio-reduced/2"
 # /1 had no face per incidence: every incidence was on the front face
@@ -73,7 +75,7 @@ def write_reduced(path, run: ReducedRun, calibration: dict | None = None, grids:
             th, ph, vals, sup = grids[k]
             _finite(f"{where}: grid axes", np.concatenate([np.ravel(th), np.ravel(ph)]))
             _finite(f"{where}: grid/brtf", np.asarray(vals)[np.asarray(sup, bool)])
-    with h5py.File(Path(path), "w") as f:
+    with replaced_atomically(Path(path)) as tmp, h5py.File(tmp, "w") as f:
         f.attrs["format"] = FORMAT
         f.attrs["sample_name"] = run.sample_name
         f.attrs["metadata"] = json.dumps(run.metadata, default=str)
@@ -98,11 +100,7 @@ def write_reduced(path, run: ReducedRun, calibration: dict | None = None, grids:
 
 
 def read_reduced(path) -> ReducedRun:
-    try:
-        f = h5py.File(Path(path), "r")
-    except OSError as e:
-        raise ReducedFileError(f"{path} is not an HDF5 file: {e}") from e
-    with f:
+    with open_hdf5(path, f"a reduced file ({FORMAT})", ReducedFileError) as f:
         if f.attrs.get("format") not in FORMATS_READ:
             raise ReducedFileError(f"{path} has format {f.attrs.get('format')!r}, expected one of "
                                    f"{', '.join(FORMATS_READ)} "
