@@ -729,7 +729,8 @@ def _saved_when_interrupted(args) -> str:
         except (OSError, ValueError):
             return f"the raw file {raw} keeps what was measured before"
         return (f"{raw} keeps the {n} sweeps measured so far ({k} incidence{'' if k == 1 else 's'}); "
-                f"its plan_status says the run did not finish")
+                f"its plan_status says the run did not finish"
+                + (f": continue it with gonio measure --resume {raw}" if k else ""))
     output = getattr(args, "output", None)
     if not output:
         return "nothing was written"
