@@ -2,9 +2,11 @@
 
 Measures aerogel and honeycomb at theta_in 0, 30 and 60 deg, each a whole measurement:
 both hemispheres (transmission and reflection) of both faces, the simulator's operator
-turning the sample over between them (the two runs in parallel, one per core).  The
-aerogel is smooth and scanned uniformly; the honeycomb's thin ring of directions is
-followed by the `features` strategy.  Then it reduces them, integrates tau_dh and
+turning the sample over between them (the two runs in parallel, one per core).  Both by
+the default `features` strategy: it follows the honeycomb's thin ring of directions, and
+it finds and blocks the aerogel's glass-cover specular reflection, which a uniform grid
+never samples (uniform at 8 deg read the aerogel's rho_dh 22-36 % low with a sigma of
+1e-4: docs/measuring.md).  Then it reduces them, integrates tau_dh and
 rho_dh +- sigma per face and incidence (gonio integrate), checks reciprocity on the data
 (gonio reduce), writes per sample the four-matrix Klems BSDF and the tensor tree from the
 measured data themselves (klems-data, ttree-data: peaks and transmittance kept), fits the
@@ -29,7 +31,7 @@ from pathlib import Path
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 SAMPLES = {  # sample -> (strategy, extra arguments, incidences): aerogel is smooth, honeycomb a sharp ring
-    "aerogel": ("uniform", ["--spacing", "8"], "0,30,60"),
+    "aerogel": ("features", [], "0,30,60"),
     "honeycomb": ("features", [], "0,30,60"),
 }
 # a whole measurement: both hemispheres of both faces, so the BSDF files hold all four
