@@ -31,3 +31,26 @@ def test_pabopto_files_of_one_incidence_are_one_entry_with_their_points(tmp_path
     assert len(inc["sides"]["transmission"]["index"]) == len(t_rows)
     assert len(inc["sides"]["reflection"]["index"]) == len(r_rows)
     assert inc["tau"]["value"] > 0.5 and inc["tau"]["sigma"] > 0 and 0 < inc["rho"]["value"] < 0.05
+
+
+def test_a_raw_file_is_shown_as_gonio_reduce_reduces_it(tmp_path):
+    """A raw file is reduced on the way: the page gets the points and tau_dh that `gonio
+    reduce` writes for the same file."""
+    from gonio.storage.reduced import read_reduced
+
+    from ..cli_in_process import gonio
+    raw, red = tmp_path / "lambert_raw.h5", tmp_path / "lambert.h5"
+    r = gonio("measure", "--bus", "sim", "--sample", "lambert", "--theta-in", "20", "--strategy", "uniform",
+              "--spacing", "30", "--seed", "5", "-o", str(raw))
+    assert r.returncode == 0, r.stderr
+    r = gonio("reduce", str(raw), "-o", str(red))
+    assert r.returncode == 0, r.stderr
+    reduced = read_reduced(red).incidences[0]
+    (entry,) = load_view_files([str(raw)])
+    assert entry.error is None and str(raw) in entry.name
+    (inc,) = entry.incidences
+    assert len(inc["points"]["brtf"]) == len(reduced.brtf)
+    assert np.allclose(sorted(inc["points"]["brtf"]), sorted(reduced.brtf))
+    assert abs(inc["tau"]["value"] - reduced.tau.value) <= 1e-12 * reduced.tau.value
+    assert abs(inc["tau"]["sigma"] - reduced.tau.sigma) <= 1e-9 * reduced.tau.sigma
+    assert 0.9 < inc["tau"]["value"] < 1.1          # a Lambertian diffuser transmits all (REFERENCE.md)
