@@ -41,6 +41,7 @@ from ..geometry.directions import unit_vectors_from_angles_deg
 from ..models.slab.parameterisation import SlabParameterisation, parse_slab_model
 from ..models.slab.solver import solve_slab
 from ..storage.safe_write import write_text
+from .run_fit import _clean as json_clean   # one JSON cleaner for both kinds of fit.json
 
 FORMAT = "gonio-slab-fit"
 VERSION = 1
@@ -138,20 +139,9 @@ class SlabFit:
 
     def write_json(self, path) -> pathlib.Path:
         path = pathlib.Path(path)
-        write_text(path, json.dumps(_clean(self.to_dict()), indent=1, allow_nan=False) + "\n")
+        write_text(path, json.dumps(json_clean(self.to_dict()), indent=1, allow_nan=False) + "\n")
         return path
 
-
-def _clean(obj):
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
 
 
 def _model_values(param: SlabParameterisation, x, data: list[SlabData]) -> list[np.ndarray]:

@@ -8,6 +8,7 @@ angle Theta (not in cos Theta), which resolve a narrow forward peak at Theta = 0
 """
 from __future__ import annotations
 
+import abc
 import dataclasses
 import functools
 
@@ -54,15 +55,16 @@ def evaluate_moments(chi: np.ndarray, cos_theta) -> np.ndarray:
     return np.tensordot((2 * l + 1) * chi, legendre_table(chi.size - 1, cos_theta), axes=1)
 
 
-class PhaseFunction:
+class PhaseFunction(abc.ABC):
     """A normalised phase function: moments(l_max) -> chi_0..chi_l_max."""
 
+    @abc.abstractmethod
     def moments(self, l_max: int) -> np.ndarray:
-        raise NotImplementedError
+        """The Legendre moments chi_0..chi_l_max (chi_0 = 1)."""
 
+    @abc.abstractmethod
     def value(self, cos_theta) -> np.ndarray:
         """p(cos Theta) itself (mean over the sphere 1)."""
-        raise NotImplementedError
 
 
 @dataclasses.dataclass(frozen=True)
